@@ -1,0 +1,1 @@
+//! Control: the rotate-translate-rotate waypoint controller (`Control` stage).

@@ -1,0 +1,2 @@
+//! Exploration: frontiers of the known map and the choice of where to go next
+//! (`Explore` stage).

@@ -1,0 +1,14 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod control;
+pub mod exploration;
+pub mod geometry;
+pub mod localization;
+pub mod mapping;
+pub mod output;
+pub mod planning;
+pub mod replay;
+pub mod sensor;
+pub mod sim;

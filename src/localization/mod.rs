@@ -1,0 +1,2 @@
+//! Localization: the particle filter (`Predict`, `Weigh`, `Resample`, `Estimate`
+//! stages).

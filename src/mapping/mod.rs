@@ -1,0 +1,12 @@
+//! Mapping: the log-odds occupancy grid, how scans change it, and what is derived
+//! from it (distance transforms, ray casts). Runs in the `Map` and `Distances` stages.
+
+pub mod bresenham;
+pub mod distance_grid;
+pub mod grid;
+pub mod log_odds;
+pub mod raycast;
+pub mod scan_inserter;
+
+pub use grid::{Cell, GridGeometry, OccupancyGrid};
+pub use scan_inserter::ScanInsertConfig;

@@ -1,0 +1,1 @@
+//! Run outputs: trajectories (TUM), map files, the map picture and metrics.

@@ -1,0 +1,2 @@
+//! The replay source: recorded logs (LCM, CARMEN, RON) fed into the same schedule as
+//! the simulator.

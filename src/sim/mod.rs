@@ -1,0 +1,3 @@
+//! The simulator source: a true world, a differential-drive MBot, wheel odometry with
+//! noise and a simulated RPLidar A1. It only produces sensor data (`Sense` stage) and
+//! consumes velocity commands (`Actuate` stage).
