@@ -2,6 +2,8 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod app;
+pub mod config;
 pub mod control;
 pub mod exploration;
 pub mod geometry;
@@ -10,5 +12,8 @@ pub mod mapping;
 pub mod output;
 pub mod planning;
 pub mod replay;
+pub mod run;
+pub mod scenario;
+pub mod schedule;
 pub mod sensor;
 pub mod sim;

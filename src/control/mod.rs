@@ -1,1 +1,6 @@
 //! Control: the rotate-translate-rotate waypoint controller (`Control` stage).
+
+pub mod plugin;
+pub mod rtr;
+
+pub use rtr::{RtrConfig, RtrController, RtrPhase, Waypoint};

@@ -66,7 +66,11 @@ impl Pose2 {
         let (s, c) = self.theta.sin_cos();
         let dx = other.x - self.x;
         let dy = other.y - self.y;
-        Pose2::new(c * dx + s * dy, -s * dx + c * dy, wrap_angle(other.theta - self.theta))
+        Pose2::new(
+            c * dx + s * dy,
+            -s * dx + c * dy,
+            wrap_angle(other.theta - self.theta),
+        )
     }
 
     /// Linear interpolation of position and shortest-arc interpolation of heading;
@@ -121,7 +125,10 @@ mod tests {
             let a = k as f64 * 0.7;
             let w = wrap_angle(a);
             assert!(w > -PI && w <= PI, "{a} -> {w}");
-            assert!(((a - w) / (2.0 * PI)).fract().abs() < 1e-9 || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9);
+            assert!(
+                ((a - w) / (2.0 * PI)).fract().abs() < 1e-9
+                    || ((a - w) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
+            );
         }
         assert_eq!(wrap_angle(-PI), PI);
     }
@@ -148,8 +155,14 @@ mod tests {
     #[test]
     fn interpolate_track_inside_and_outside() {
         let track = [
-            StampedPose { t: 0.0, pose: Pose2::new(0.0, 0.0, 0.0) },
-            StampedPose { t: 1.0, pose: Pose2::new(1.0, 0.0, 0.0) },
+            StampedPose {
+                t: 0.0,
+                pose: Pose2::new(0.0, 0.0, 0.0),
+            },
+            StampedPose {
+                t: 1.0,
+                pose: Pose2::new(1.0, 0.0, 0.0),
+            },
         ];
         assert!((interpolate_track(&track, 0.25).unwrap().x - 0.25).abs() < 1e-12);
         assert!(interpolate_track(&track, -0.1).is_none());

@@ -1,2 +1,15 @@
 //! Localization: the particle filter (`Predict`, `Weigh`, `Resample`, `Estimate`
-//! stages).
+//! stages). The algorithm files are plain functions; `plugin.rs` adapts them.
+
+pub mod motion_model;
+pub mod particles;
+pub mod plugin;
+pub mod resample;
+pub mod rng;
+pub mod scan_points;
+pub mod sensor_model;
+
+pub use motion_model::ActionModelConfig;
+pub use particles::Particles;
+pub use resample::ResamplePolicy;
+pub use sensor_model::{SensorModel, SensorModelConfig};

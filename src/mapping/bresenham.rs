@@ -70,7 +70,16 @@ mod tests {
     #[test]
     fn all_octants() {
         // (5, 2) rotated into each of the eight octants.
-        let ends = [(5, 2), (2, 5), (-2, 5), (-5, 2), (-5, -2), (-2, -5), (2, -5), (5, -2)];
+        let ends = [
+            (5, 2),
+            (2, 5),
+            (-2, 5),
+            (-5, 2),
+            (-5, -2),
+            (-2, -5),
+            (2, -5),
+            (5, -2),
+        ];
         for &(x, y) in &ends {
             let cells = check(c(0, 0), c(x, y));
             // Each cell stays within half a cell of the ideal line (perpendicular distance).
@@ -98,9 +107,18 @@ mod tests {
     #[test]
     fn axis_diagonal_and_single_cell() {
         assert_eq!(line_cells(c(3, 3), c(3, 3)), vec![c(3, 3)]);
-        assert_eq!(line_cells(c(0, 0), c(0, -3)), vec![c(0, 0), c(0, -1), c(0, -2), c(0, -3)]);
-        assert_eq!(line_cells(c(2, 0), c(-1, 0)), vec![c(2, 0), c(1, 0), c(0, 0), c(-1, 0)]);
-        assert_eq!(line_cells(c(0, 0), c(-3, 3)), vec![c(0, 0), c(-1, 1), c(-2, 2), c(-3, 3)]);
+        assert_eq!(
+            line_cells(c(0, 0), c(0, -3)),
+            vec![c(0, 0), c(0, -1), c(0, -2), c(0, -3)]
+        );
+        assert_eq!(
+            line_cells(c(2, 0), c(-1, 0)),
+            vec![c(2, 0), c(1, 0), c(0, 0), c(-1, 0)]
+        );
+        assert_eq!(
+            line_cells(c(0, 0), c(-3, 3)),
+            vec![c(0, 0), c(-1, 1), c(-2, 2), c(-3, 3)]
+        );
     }
 
     #[test]

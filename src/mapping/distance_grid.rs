@@ -58,13 +58,24 @@ fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], d: &mut [f64]) {
     f.copy_from_slice(&d[..n]);
 }
 
-/// Distance in metres from each cell to the nearest cell for which `is_obstacle(index)`
-/// holds (0 on obstacles). With no obstacle at all every cell gets `f32::INFINITY`.
-pub fn distance_transform(geometry: &GridGeometry, is_obstacle: impl Fn(usize) -> bool) -> Vec<f32> {
+/// Squared distance, in cells², from each cell to the nearest cell for which
+/// `is_obstacle(index)` holds (0 on obstacles; `u32::MAX` everywhere when there is none).
+/// Exact integers, so callers can tabulate any function of the distance.
+pub fn squared_cell_distances(
+    geometry: &GridGeometry,
+    is_obstacle: impl Fn(usize) -> bool,
+) -> Vec<u32> {
     let (w, h) = (geometry.width, geometry.height);
-    let mut sq: Vec<f64> = (0..w * h).map(|i| if is_obstacle(i) { 0.0 } else { FAR }).collect();
+    let mut sq: Vec<f64> = (0..w * h)
+        .map(|i| if is_obstacle(i) { 0.0 } else { FAR })
+        .collect();
     let n = w.max(h);
-    let (mut f, mut v, mut z, mut d) = (vec![0.0; n], vec![0usize; n], vec![0.0; n + 1], vec![0.0; n]);
+    let (mut f, mut v, mut z, mut d) = (
+        vec![0.0; n],
+        vec![0usize; n],
+        vec![0.0; n + 1],
+        vec![0.0; n],
+    );
     // Columns.
     for x in 0..w {
         for y in 0..h {
@@ -82,9 +93,27 @@ pub fn distance_transform(geometry: &GridGeometry, is_obstacle: impl Fn(usize) -
         edt_1d(&mut f[..w], &mut v, &mut z, &mut d);
         row.copy_from_slice(&f[..w]);
     }
-    let res = geometry.meters_per_cell;
     sq.into_iter()
-        .map(|s| if s >= FAR / 2.0 { f32::INFINITY } else { (s.sqrt() * res) as f32 })
+        .map(|s| if s >= FAR / 2.0 { u32::MAX } else { s as u32 })
+        .collect()
+}
+
+/// Distance in metres from each cell to the nearest cell for which `is_obstacle(index)`
+/// holds (0 on obstacles). With no obstacle at all every cell gets `f32::INFINITY`.
+pub fn distance_transform(
+    geometry: &GridGeometry,
+    is_obstacle: impl Fn(usize) -> bool,
+) -> Vec<f32> {
+    let res = geometry.meters_per_cell;
+    squared_cell_distances(geometry, is_obstacle)
+        .into_iter()
+        .map(|s| {
+            if s == u32::MAX {
+                f32::INFINITY
+            } else {
+                ((s as f64).sqrt() * res) as f32
+            }
+        })
         .collect()
 }
 
@@ -93,7 +122,13 @@ mod tests {
     use super::*;
 
     fn geom(w: usize, h: usize, res: f64) -> GridGeometry {
-        GridGeometry { origin_x: 0.0, origin_y: 0.0, width: w, height: h, meters_per_cell: res }
+        GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: w,
+            height: h,
+            meters_per_cell: res,
+        }
     }
 
     /// Brute force: the minimum over all obstacles.
@@ -116,7 +151,9 @@ mod tests {
     #[test]
     fn matches_brute_force_on_scattered_obstacles() {
         let g = geom(17, 11, 0.05);
-        let obst: Vec<bool> = (0..g.len()).map(|i| (i * 7919) % 23 == 0 || i == 60).collect();
+        let obst: Vec<bool> = (0..g.len())
+            .map(|i| (i * 7919) % 23 == 0 || i == 60)
+            .collect();
         let fast = distance_transform(&g, |i| obst[i]);
         let slow = brute(&g, &obst);
         for (a, b) in fast.iter().zip(&slow) {

@@ -68,9 +68,11 @@ impl GridGeometry {
     /// The cell holding world point (x, y) (possibly off the grid).
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> Cell {
+        // Truncation equals floor for non-negative values and avoids a libm call.
+        let floor = |v: f64| if v >= 0.0 { v as i32 } else { v.floor() as i32 };
         Cell::new(
-            ((x - self.origin_x) / self.meters_per_cell).floor() as i32,
-            ((y - self.origin_y) / self.meters_per_cell).floor() as i32,
+            floor((x - self.origin_x) / self.meters_per_cell),
+            floor((y - self.origin_y) / self.meters_per_cell),
         )
     }
 
@@ -87,7 +89,10 @@ impl GridGeometry {
     #[inline]
     pub fn center_of(&self, c: Cell) -> (f64, f64) {
         let (x, y) = self.corner_of(c);
-        (x + 0.5 * self.meters_per_cell, y + 0.5 * self.meters_per_cell)
+        (
+            x + 0.5 * self.meters_per_cell,
+            y + 0.5 * self.meters_per_cell,
+        )
     }
 
     /// True when the cell lies on the grid.
@@ -99,7 +104,8 @@ impl GridGeometry {
     /// Row-major index of a cell, `None` off the grid.
     #[inline]
     pub fn index(&self, c: Cell) -> Option<usize> {
-        self.contains(c).then(|| c.y as usize * self.width + c.x as usize)
+        self.contains(c)
+            .then(|| c.y as usize * self.width + c.x as usize)
     }
 
     /// The cell at a row-major index.
@@ -121,7 +127,10 @@ pub struct OccupancyGrid {
 impl OccupancyGrid {
     /// An all-unknown grid.
     pub fn new(geometry: GridGeometry) -> Self {
-        Self { geometry, cells: vec![0; geometry.len()] }
+        Self {
+            geometry,
+            cells: vec![0; geometry.len()],
+        }
     }
 
     /// Log odds of a cell; `None` off the grid.
@@ -153,7 +162,13 @@ mod tests {
     use super::*;
 
     fn geom() -> GridGeometry {
-        GridGeometry { origin_x: -5.0, origin_y: -5.0, width: 200, height: 200, meters_per_cell: 0.05 }
+        GridGeometry {
+            origin_x: -5.0,
+            origin_y: -5.0,
+            width: 200,
+            height: 200,
+            meters_per_cell: 0.05,
+        }
     }
 
     #[test]

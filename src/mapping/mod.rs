@@ -5,8 +5,11 @@ pub mod bresenham;
 pub mod distance_grid;
 pub mod grid;
 pub mod log_odds;
+pub mod map_file;
 pub mod raycast;
+pub mod ros_map;
 pub mod scan_inserter;
 
 pub use grid::{Cell, GridGeometry, OccupancyGrid};
 pub use scan_inserter::ScanInsertConfig;
+pub mod plugin;

@@ -33,10 +33,26 @@ pub fn cast_ray(
     let (cx, cy) = g.corner_of(c);
     let next_x = if dx > 0.0 { cx + res } else { cx };
     let next_y = if dy > 0.0 { cy + res } else { cy };
-    let mut t_max_x = if dx.abs() > 1e-12 { (next_x - x) / dx } else { f64::INFINITY };
-    let mut t_max_y = if dy.abs() > 1e-12 { (next_y - y) / dy } else { f64::INFINITY };
-    let t_delta_x = if dx.abs() > 1e-12 { res / dx.abs() } else { f64::INFINITY };
-    let t_delta_y = if dy.abs() > 1e-12 { res / dy.abs() } else { f64::INFINITY };
+    let mut t_max_x = if dx.abs() > 1e-12 {
+        (next_x - x) / dx
+    } else {
+        f64::INFINITY
+    };
+    let mut t_max_y = if dy.abs() > 1e-12 {
+        (next_y - y) / dy
+    } else {
+        f64::INFINITY
+    };
+    let t_delta_x = if dx.abs() > 1e-12 {
+        res / dx.abs()
+    } else {
+        f64::INFINITY
+    };
+    let t_delta_y = if dy.abs() > 1e-12 {
+        res / dy.abs()
+    } else {
+        f64::INFINITY
+    };
     loop {
         let t = if t_max_x < t_max_y {
             c.x += step_x;
@@ -65,7 +81,13 @@ mod tests {
     use super::*;
 
     fn geom() -> GridGeometry {
-        GridGeometry { origin_x: 0.0, origin_y: 0.0, width: 20, height: 20, meters_per_cell: 0.1 }
+        GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 20,
+            height: 20,
+            meters_per_cell: 0.1,
+        }
     }
 
     #[test]
@@ -78,7 +100,10 @@ mod tests {
         let d = cast_ray(&g, 0.55, 0.15, std::f64::consts::FRAC_PI_3, 10.0, wall);
         assert!((d - 1.9).abs() < 1e-9, "{d}");
         // Looking away: the ray leaves the grid.
-        assert_eq!(cast_ray(&g, 0.55, 0.55, std::f64::consts::PI, 10.0, wall), 10.0);
+        assert_eq!(
+            cast_ray(&g, 0.55, 0.55, std::f64::consts::PI, 10.0, wall),
+            10.0
+        );
     }
 
     #[test]
@@ -89,6 +114,9 @@ mod tests {
         assert_eq!(cast_ray(&g, 1.55, 0.55, 0.0, 5.0, wall), 0.0);
         // Straight up and down along a column work too.
         let floor = |i: usize| i / 20 == 2;
-        assert!((cast_ray(&g, 0.55, 1.05, -std::f64::consts::FRAC_PI_2, 5.0, floor) - 0.75).abs() < 1e-9);
+        assert!(
+            (cast_ray(&g, 0.55, 1.05, -std::f64::consts::FRAC_PI_2, 5.0, floor) - 0.75).abs()
+                < 1e-9
+        );
     }
 }

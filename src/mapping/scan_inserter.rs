@@ -31,7 +31,12 @@ pub struct ScanInsertConfig {
 
 impl Default for ScanInsertConfig {
     fn default() -> Self {
-        Self { hit_log_odds: 3, miss_log_odds: 1, max_range_m: 5.0, min_range_m: 0.15 }
+        Self {
+            hit_log_odds: 3,
+            miss_log_odds: 1,
+            max_range_m: 5.0,
+            min_range_m: 0.15,
+        }
     }
 }
 
@@ -51,21 +56,21 @@ impl ScanInsertConfig {
     }
 }
 
-/// Inserts one beam seen from `sensor` (a pose whose heading the beam angle adds to).
-pub fn insert_beam(grid: &mut OccupancyGrid, sensor: &Pose2, beam: &Beam, cfg: &ScanInsertConfig) {
-    let r = beam.range_m as f64;
-    if !(r > cfg.min_range_m) || !r.is_finite() {
-        return;
-    }
-    let hit = r < cfg.max_range_m;
-    let len = r.min(cfg.max_range_m);
-    let a = sensor.theta + beam.angle_rad as f64;
+/// Inserts one ray from world point `from` to world point `to`: misses on the cells
+/// before `to`'s cell, and a hit on it when `hit` (the beam ended on something).
+pub fn insert_ray(
+    grid: &mut OccupancyGrid,
+    from: (f64, f64),
+    to: (f64, f64),
+    hit: bool,
+    cfg: &ScanInsertConfig,
+) {
     let g = grid.geometry;
-    let from = g.cell_of(sensor.x, sensor.y);
-    let to = g.cell_of(sensor.x + len * a.cos(), sensor.y + len * a.sin());
+    let a = g.cell_of(from.0, from.1);
+    let b = g.cell_of(to.0, to.1);
     let miss = -cfg.miss_log_odds;
-    walk_line(from, to, |c| {
-        if c == to {
+    walk_line(a, b, |c| {
+        if c == b {
             return true;
         }
         if let Some(i) = g.index(c) {
@@ -73,9 +78,21 @@ pub fn insert_beam(grid: &mut OccupancyGrid, sensor: &Pose2, beam: &Beam, cfg: &
         }
         true
     });
-    if hit && let Some(i) = g.index(to) {
+    if hit && let Some(i) = g.index(b) {
         grid.cells[i] = add_saturating(grid.cells[i], cfg.hit_log_odds);
     }
+}
+
+/// Inserts one beam seen from `sensor` (a pose whose heading the beam angle adds to).
+pub fn insert_beam(grid: &mut OccupancyGrid, sensor: &Pose2, beam: &Beam, cfg: &ScanInsertConfig) {
+    let r = beam.range_m as f64;
+    if !(r > cfg.min_range_m) || !r.is_finite() {
+        return;
+    }
+    let len = r.min(cfg.max_range_m);
+    let a = sensor.theta + beam.angle_rad as f64;
+    let end = (sensor.x + len * a.cos(), sensor.y + len * a.sin());
+    insert_ray(grid, (sensor.x, sensor.y), end, r < cfg.max_range_m, cfg);
 }
 
 /// Inserts a whole scan; `pose_of` gives the sensor pose at each beam (the scan pose
@@ -98,11 +115,21 @@ mod tests {
     use crate::mapping::grid::{Cell, GridGeometry};
 
     fn grid() -> OccupancyGrid {
-        OccupancyGrid::new(GridGeometry { origin_x: 0.0, origin_y: 0.0, width: 10, height: 5, meters_per_cell: 0.1 })
+        OccupancyGrid::new(GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 10,
+            height: 5,
+            meters_per_cell: 0.1,
+        })
     }
 
     fn beam(r: f32, a: f32) -> Beam {
-        Beam { range_m: r, angle_rad: a, dt_s: 0.0 }
+        Beam {
+            range_m: r,
+            angle_rad: a,
+            dt_s: 0.0,
+        }
     }
 
     #[test]
@@ -125,7 +152,10 @@ mod tests {
         // From the lower-left corner of (0, 0), a beam of exactly 0.3 m ends on the
         // boundary x = 0.3, which belongs to cell 3 (cells are half-open).
         let mut g = grid();
-        let cfg = ScanInsertConfig { min_range_m: 0.0, ..Default::default() };
+        let cfg = ScanInsertConfig {
+            min_range_m: 0.0,
+            ..Default::default()
+        };
         insert_beam(&mut g, &Pose2::new(0.0, 0.0, 0.0), &beam(0.3, 0.0), &cfg);
         assert_eq!(g.get(Cell::new(3, 0)), Some(3));
         assert_eq!(g.get(Cell::new(2, 0)), Some(-1));
@@ -134,12 +164,22 @@ mod tests {
     #[test]
     fn max_range_beam_adds_no_hit_and_short_beams_are_dropped() {
         let mut g = grid();
-        let cfg = ScanInsertConfig { max_range_m: 0.5, ..Default::default() };
+        let cfg = ScanInsertConfig {
+            max_range_m: 0.5,
+            ..Default::default()
+        };
         let p = Pose2::new(0.05, 0.25, 0.0);
         insert_beam(&mut g, &p, &beam(3.0, 0.0), &cfg);
-        assert!(g.cells.iter().all(|&v| v <= 0), "a cut beam must not mark a hit");
+        assert!(
+            g.cells.iter().all(|&v| v <= 0),
+            "a cut beam must not mark a hit"
+        );
         assert_eq!(g.get(Cell::new(4, 2)), Some(-1));
-        assert_eq!(g.get(Cell::new(5, 2)), Some(0), "the cut end cell is not passed through");
+        assert_eq!(
+            g.get(Cell::new(5, 2)),
+            Some(0),
+            "the cut end cell is not passed through"
+        );
         let before = g.clone();
         insert_beam(&mut g, &p, &beam(0.1, 0.0), &cfg);
         insert_beam(&mut g, &p, &beam(f32::NAN, 0.0), &cfg);
@@ -151,7 +191,12 @@ mod tests {
         let mut g = grid();
         // Heading +90 degrees, beam at -90 degrees in the robot frame: along world +x.
         let p = Pose2::new(0.05, 0.25, std::f64::consts::FRAC_PI_2);
-        insert_beam(&mut g, &p, &beam(0.3, -std::f32::consts::FRAC_PI_2), &ScanInsertConfig::default());
+        insert_beam(
+            &mut g,
+            &p,
+            &beam(0.3, -std::f32::consts::FRAC_PI_2),
+            &ScanInsertConfig::default(),
+        );
         assert_eq!(g.get(Cell::new(3, 2)), Some(3));
         // A beam running off the grid changes only on-grid cells and does not panic.
         insert_beam(&mut g, &p, &beam(4.0, 0.0), &ScanInsertConfig::default());

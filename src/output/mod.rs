@@ -1,1 +1,6 @@
 //! Run outputs: trajectories (TUM), map files, the map picture and metrics.
+
+pub mod metrics;
+pub mod record;
+pub mod render;
+pub mod tum;

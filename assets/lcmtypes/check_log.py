@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""Decodes every event of the known MBot channels of an LCM event log with the Python
+classes lcm-gen made from assets/lcmtypes/*.lcm, and prints the count per channel.
+
+Usage: check_log.py LOG GENERATED_PYTHON_DIR
+
+The log is read with lcm.EventLog (the LCM event-log format: sync word 0xEDA1DA01,
+event number, timestamp, channel and data lengths, big-endian). Each message is decoded
+with Type.decode(event.data), which checks the type's 8-byte fingerprint, so a
+definition whose fingerprint differs from the recorded one fails here.
+Exits 1 on any decode failure, 2 on bad usage, 0 otherwise.
+"""
+
+import collections
+import sys
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    log_path, gen_dir = argv[1], argv[2]
+    sys.path.insert(0, gen_dir)
+    import lcm  # the `lcm` PyPI package
+    from lidar_t import lidar_t
+    from mbot_encoder_t import mbot_encoder_t
+    from mbot_imu_t import mbot_imu_t
+    from mbot_motor_command_t import mbot_motor_command_t
+    from occupancy_grid_t import occupancy_grid_t
+    from odometry_t import odometry_t
+    from particles_t import particles_t
+    from pose_xyt_t import pose_xyt_t
+    from robot_path_t import robot_path_t
+    from timestamp_t import timestamp_t
+
+    # Channel -> type, as the course code publishes them.
+    types = {
+        "LIDAR": lidar_t,
+        "ODOMETRY": odometry_t,
+        "TRUE_POSE": pose_xyt_t,
+        "SLAM_POSE": pose_xyt_t,
+        "SLAM_PARTICLES": particles_t,
+        "SLAM_MAP": occupancy_grid_t,
+        "CONTROLLER_PATH": robot_path_t,
+        "MBOT_MOTOR_COMMAND": mbot_motor_command_t,
+        "MBOT_ENCODERS": mbot_encoder_t,
+        "MBOT_IMU": mbot_imu_t,
+        "MBOT_TIMESYNC": timestamp_t,
+    }
+    decoded = collections.Counter()
+    skipped = collections.Counter()
+    failures = 0
+    log = lcm.EventLog(log_path, "r")
+    for event in log:
+        msg_type = types.get(event.channel)
+        if msg_type is None:
+            skipped[event.channel] += 1
+            continue
+        try:
+            msg_type.decode(event.data)
+        except Exception as err:  # lcm raises ValueError on a fingerprint mismatch
+            failures += 1
+            if failures <= 10:
+                print(f"{log_path}: event {event.eventnum} on {event.channel}: "
+                      f"{msg_type.__name__}.decode failed: {err}", file=sys.stderr)
+            continue
+        decoded[event.channel] += 1
+    log.close()
+
+    for channel in sorted(decoded):
+        print(f"decoded {channel} {types[channel].__name__} {decoded[channel]}")
+    for channel in sorted(skipped):
+        print(f"skipped {channel} (no course type) {skipped[channel]}")
+    print(f"total decoded {sum(decoded.values())}, failures {failures}")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,139 @@
+//! Typed configuration of the stack (the `stack:` part of a scenario or robot config).
+//!
+//! Every struct rejects unknown fields and documents its defaults on the field; values
+//! are checked by `validate` at load time, and the error names the field.
+
+use bevy_ecs::prelude::Resource;
+use serde::{Deserialize, Serialize};
+
+use crate::app::Mode;
+use crate::control::RtrConfig;
+use crate::localization::{ActionModelConfig, ResamplePolicy, SensorModelConfig};
+use crate::mapping::ScanInsertConfig;
+
+/// Size and resolution of the map the stack builds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MapConfig {
+    /// Side of the square map, centred on the world origin, m. Default 10.
+    pub size_m: f64,
+    /// Cell size, m. Default 0.05.
+    pub meters_per_cell: f64,
+    /// How scans change the map (hit +3, miss -1, 5 m beams by default).
+    pub insert: ScanInsertConfig,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self {
+            size_m: 10.0,
+            meters_per_cell: 0.05,
+            insert: ScanInsertConfig::default(),
+        }
+    }
+}
+
+/// The particle filter's parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FilterConfig {
+    /// Number of particles. Default 1000.
+    pub particles: usize,
+    /// Odometry action model noise (defaults cover real MBot odometry; `report` values
+    /// are rot 0.01, trans 0.05).
+    pub action_model: ActionModelConfig,
+    /// Sensor model. Default: likelihood field.
+    pub sensor_model: SensorModelConfig,
+    /// When to resample. Default: when N_eff < 0.5 N.
+    pub resample: ResamplePolicy,
+    /// Initial position spread around the start pose, m. Default 0 (the start is known).
+    pub initial_xy_std_m: f64,
+    /// Initial heading spread, rad. Default 0.
+    pub initial_theta_std_rad: f64,
+    /// Correct beams for the motion during a scan with odometry. Default true.
+    pub deskew: bool,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        Self {
+            particles: 1000,
+            action_model: ActionModelConfig::default(),
+            sensor_model: SensorModelConfig::default(),
+            resample: ResamplePolicy::default(),
+            initial_xy_std_m: 0.0,
+            initial_theta_std_rad: 0.0,
+            deskew: true,
+        }
+    }
+}
+
+impl FilterConfig {
+    /// The report's models: Table II action noise, Algorithm 2 scoring, resampling every
+    /// scan. Kept selectable as the baseline; it localizes no better than odometry.
+    pub fn report() -> Self {
+        Self {
+            action_model: ActionModelConfig::report(),
+            sensor_model: SensorModelConfig::Report(Default::default()),
+            resample: ResamplePolicy::Always,
+            deskew: false,
+            ..Default::default()
+        }
+    }
+}
+
+/// All parameters of the stack: mode, filter, map, controller.
+#[derive(Resource, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StackConfig {
+    /// Mapping, localization or SLAM. Default SLAM.
+    pub mode: Mode,
+    /// The particle filter.
+    pub filter: FilterConfig,
+    /// The map being built.
+    pub map: MapConfig,
+    /// The waypoint controller (report Table I gains by default).
+    pub controller: RtrConfig,
+}
+
+impl StackConfig {
+    /// Checks all values; the error names the field path.
+    pub fn validate(&self) -> Result<(), String> {
+        let f = &self.filter;
+        if f.particles == 0 && self.mode != Mode::Mapping {
+            return Err("filter.particles must be > 0".into());
+        }
+        if !(f.initial_xy_std_m >= 0.0 && f.initial_theta_std_rad >= 0.0) {
+            return Err("filter.initial_xy_std_m and initial_theta_std_rad must be >= 0".into());
+        }
+        if let ResamplePolicy::BelowEffectiveFraction(v) = f.resample
+            && !(v > 0.0 && v <= 1.0)
+        {
+            return Err(format!(
+                "filter.resample: BelowEffectiveFraction must be in (0, 1] (got {v})"
+            ));
+        }
+        f.action_model
+            .validate()
+            .map_err(|e| format!("filter.action_model.{e}"))?;
+        f.sensor_model
+            .validate()
+            .map_err(|e| format!("filter.sensor_model.{e}"))?;
+        if !(self.map.size_m > 0.0
+            && self.map.meters_per_cell > 0.0
+            && self.map.size_m / self.map.meters_per_cell <= 20000.0)
+        {
+            return Err(
+                "map.size_m and map.meters_per_cell must be > 0, at most 20000 cells a side".into(),
+            );
+        }
+        self.map
+            .insert
+            .validate()
+            .map_err(|e| format!("map.insert.{e}"))?;
+        self.controller
+            .validate()
+            .map_err(|e| format!("controller.{e}"))?;
+        Ok(())
+    }
+}

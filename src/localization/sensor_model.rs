@@ -1,0 +1,391 @@
+//! Sensor models: how well a scan fits the map from a particle's pose.
+//!
+//! **Likelihood field** (default; Probabilistic Robotics, table 6.3): with `dᵢ` the
+//! distance from beam `i`'s endpoint to the nearest occupied cell,
+//! `ln p(z | x, m) = Σᵢ ln(z_hit · exp(-dᵢ² / 2σ²) + z_rand)`. Every beam multiplies in,
+//! so the likelihood sharpens with the number of beams, and `ln p` for each cell is
+//! tabulated once per map, leaving one table look-up per beam and particle.
+//!
+//! **Report** (the course report's Algorithm 2): ray-cast each beam from the particle to
+//! the first occupied cell, score `s = Σᵢ 1 / max(|castᵢ - rᵢ|, ε)`, and weigh particles
+//! by `s` normalised linearly (kept here as `ln s`, which normalises to the same `s / Σ s`).
+//! Measured on real logs its weights separate good from bad poses by a ratio of only
+//! about 1.15, which is why it is not the default.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::particles::Particles;
+use super::rng::CHUNK;
+use super::scan_points::ScanPoints;
+use crate::mapping::distance_grid::squared_cell_distances;
+use crate::mapping::raycast::cast_ray;
+use crate::mapping::{GridGeometry, OccupancyGrid};
+
+/// Parameters of the likelihood-field model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LikelihoodFieldConfig {
+    /// Std of the endpoint error, m. Default 0.05 (one cell): the real RPLidar on a
+    /// 5 cm map fits walls cell for cell.
+    pub sigma_m: f64,
+    /// Weight of the Gaussian term. Default 0.9.
+    pub z_hit: f64,
+    /// Floor that keeps one unexplained beam (a person, a new obstacle) from vetoing a
+    /// pose. Default 0.1.
+    pub z_rand: f64,
+    /// Distances are cut here, m; beyond it every endpoint scores the floor. Default 0.5.
+    pub max_distance_m: f64,
+    /// Cells with log odds above this count as obstacles. Default 0.
+    pub occupied_threshold: i8,
+}
+
+impl Default for LikelihoodFieldConfig {
+    fn default() -> Self {
+        Self {
+            sigma_m: 0.05,
+            z_hit: 0.9,
+            z_rand: 0.1,
+            max_distance_m: 0.5,
+            occupied_threshold: 0,
+        }
+    }
+}
+
+/// Parameters of the report's ray-cast model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportModelConfig {
+    /// Smallest error a beam's score divides by, m (the report leaves 0 undefined).
+    /// Default 0.001.
+    pub min_error_m: f64,
+    /// Cells with log odds above this stop a ray. Default 0.
+    pub occupied_threshold: i8,
+}
+
+impl Default for ReportModelConfig {
+    fn default() -> Self {
+        Self {
+            min_error_m: 0.001,
+            occupied_threshold: 0,
+        }
+    }
+}
+
+/// Which sensor model weighs the particles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SensorModelConfig {
+    /// Gaussian likelihood field on the distance to the nearest obstacle (default).
+    LikelihoodField(LikelihoodFieldConfig),
+    /// The report's Algorithm 2: sum of 1/|cast - measured| over ray casts.
+    Report(ReportModelConfig),
+}
+
+impl Default for SensorModelConfig {
+    fn default() -> Self {
+        Self::LikelihoodField(LikelihoodFieldConfig::default())
+    }
+}
+
+impl SensorModelConfig {
+    /// Checks the values; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        match self {
+            Self::LikelihoodField(c) => {
+                if !(c.sigma_m > 0.0) {
+                    return Err("sigma_m must be > 0".into());
+                }
+                if !(c.z_hit > 0.0 && c.z_rand >= 0.0) {
+                    return Err("z_hit must be > 0 and z_rand >= 0".into());
+                }
+                if !(c.max_distance_m > 0.0) {
+                    return Err("max_distance_m must be > 0".into());
+                }
+            }
+            Self::Report(c) => {
+                if !(c.min_error_m > 0.0) {
+                    return Err("min_error_m must be > 0".into());
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A sensor model made ready for one map: the tabulated field or the ray-cast mask.
+#[derive(Clone, Debug)]
+pub enum SensorModel {
+    /// `ln p` per cell, and the floor value used off the grid.
+    LikelihoodField {
+        /// Grid placement.
+        geometry: GridGeometry,
+        /// `ln(z_hit exp(-d²/2σ²) + z_rand)` per cell.
+        log_p: Vec<f32>,
+        /// The value for endpoints off the grid (the value at `max_distance_m`).
+        floor: f32,
+    },
+    /// Occupancy mask for ray casting.
+    Report {
+        /// Grid placement.
+        geometry: GridGeometry,
+        /// True where a ray stops.
+        blocked: Vec<bool>,
+        /// The model's parameters.
+        config: ReportModelConfig,
+    },
+}
+
+impl SensorModel {
+    /// Prepares the model for `map` (a distance transform for the field; a mask for the
+    /// report's ray casts).
+    pub fn build(config: &SensorModelConfig, map: &OccupancyGrid) -> Self {
+        match *config {
+            SensorModelConfig::LikelihoodField(c) => {
+                // Squared distances are whole numbers of cells², so ln p is tabulated
+                // once per distinct value up to the cut instead of per cell.
+                let sq =
+                    squared_cell_distances(&map.geometry, |i| map.cells[i] > c.occupied_threshold);
+                let res = map.geometry.meters_per_cell;
+                let two_s2 = 2.0 * c.sigma_m * c.sigma_m;
+                let f = |d: f64| (c.z_hit * (-(d * d) / two_s2).exp() + c.z_rand).ln() as f32;
+                let floor = f(c.max_distance_m);
+                let cut = ((c.max_distance_m / res).powi(2)).ceil() as u32;
+                let table: Vec<f32> = (0..=cut)
+                    .map(|k| {
+                        let d = (k as f64).sqrt() * res;
+                        if d < c.max_distance_m { f(d) } else { floor }
+                    })
+                    .collect();
+                let log_p = sq
+                    .iter()
+                    .map(|&k| if k <= cut { table[k as usize] } else { floor })
+                    .collect();
+                Self::LikelihoodField {
+                    geometry: map.geometry,
+                    log_p,
+                    floor,
+                }
+            }
+            SensorModelConfig::Report(c) => Self::Report {
+                geometry: map.geometry,
+                blocked: map
+                    .cells
+                    .iter()
+                    .map(|&v| v > c.occupied_threshold)
+                    .collect(),
+                config: c,
+            },
+        }
+    }
+
+    /// Log likelihood of the scan from one pose.
+    pub fn log_likelihood(&self, x: f64, y: f64, theta: f64, scan: &ScanPoints) -> f64 {
+        let (s, c) = theta.sin_cos();
+        match self {
+            Self::LikelihoodField {
+                geometry: g,
+                log_p,
+                floor,
+            } => {
+                let inv = 1.0 / g.meters_per_cell;
+                let (w, h) = (g.width as f64, g.height as f64);
+                let mut sum = 0.0f64;
+                for i in 0..scan.len() {
+                    if !scan.hit[i] {
+                        continue;
+                    }
+                    let (ex, ey) = (scan.end_x[i], scan.end_y[i]);
+                    let fx = (x + c * ex - s * ey - g.origin_x) * inv;
+                    let fy = (y + s * ex + c * ey - g.origin_y) * inv;
+                    // On the grid both are >= 0, where truncation equals floor (and is
+                    // much cheaper than a libm call).
+                    let v = if fx >= 0.0 && fy >= 0.0 && fx < w && fy < h {
+                        log_p
+                            .get(fy as usize * g.width + fx as usize)
+                            .copied()
+                            .unwrap_or(*floor)
+                    } else {
+                        *floor
+                    };
+                    sum += v as f64;
+                }
+                sum
+            }
+            Self::Report {
+                geometry: g,
+                blocked,
+                config,
+            } => {
+                let mut score = 0.0f64;
+                for i in 0..scan.len() {
+                    let (ox, oy) = (scan.origin_x[i], scan.origin_y[i]);
+                    let wx = x + c * ox - s * oy;
+                    let wy = y + s * ox + c * oy;
+                    let max = scan.range[i].max(1.0) * 2.0 + 1.0;
+                    let cast = cast_ray(g, wx, wy, theta + scan.angle[i], max, |j| blocked[j]);
+                    score += 1.0 / (cast - scan.range[i]).abs().max(config.min_error_m);
+                }
+                score.max(f64::MIN_POSITIVE).ln()
+            }
+        }
+    }
+}
+
+/// Computes every particle's log likelihood into `out`, in parallel over fixed chunks
+/// (a pure function of each particle, so the thread count cannot change it).
+pub fn log_likelihoods(
+    model: &SensorModel,
+    particles: &Particles,
+    scan: &ScanPoints,
+    out: &mut Vec<f64>,
+) {
+    out.resize(particles.len(), 0.0);
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(chunk, o)| {
+            let base = chunk * CHUNK;
+            for (k, v) in o.iter_mut().enumerate() {
+                let i = base + k;
+                *v = model.log_likelihood(particles.x[i], particles.y[i], particles.theta[i], scan);
+            }
+        });
+}
+
+/// Multiplies the weights by the likelihoods and normalises them (in log space, so
+/// hundreds of beams cannot underflow): `wᵢ ← wᵢ exp(lᵢ - max l) / Σ`.
+pub fn apply_log_likelihoods(particles: &mut Particles, log_l: &[f64]) {
+    let max = log_l.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    if !max.is_finite() {
+        particles.reset_weights();
+        return;
+    }
+    let mut total = 0.0;
+    for (w, l) in particles.weight.iter_mut().zip(log_l) {
+        *w *= (l - max).exp();
+        total += *w;
+    }
+    if total > 0.0 && total.is_finite() {
+        particles.weight.iter_mut().for_each(|w| *w /= total);
+    } else {
+        particles.reset_weights();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+    use crate::mapping::Cell;
+    use crate::sensor::{Beam, Scan};
+
+    /// A 3 m x 3 m room at 0.05 m with walls on its border ring.
+    fn room() -> OccupancyGrid {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 60,
+            height: 60,
+            meters_per_cell: 0.05,
+        };
+        let mut m = OccupancyGrid::new(g);
+        for i in 0..60 {
+            for c in [
+                Cell::new(i, 0),
+                Cell::new(i, 59),
+                Cell::new(0, i),
+                Cell::new(59, i),
+            ] {
+                m.set(c, 100);
+            }
+            // An inner wall stub so the room is not symmetric.
+            if i < 20 {
+                m.set(Cell::new(30, i), 100);
+            }
+        }
+        m
+    }
+
+    /// An exact scan of the room from `pose` (ray cast), 180 beams.
+    fn scan_from(map: &OccupancyGrid, pose: Pose2) -> ScanPoints {
+        let beams = (0..180)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 180.0;
+                let r = cast_ray(&map.geometry, pose.x, pose.y, pose.theta + a, 12.0, |i| {
+                    map.cells[i] > 0
+                });
+                Beam {
+                    range_m: r as f32,
+                    angle_rad: a as f32,
+                    dt_s: 0.0,
+                }
+            })
+            .collect();
+        ScanPoints::new(&Scan { time_s: 0.0, beams }, 0.15, 5.0, 1, |_| {
+            Pose2::default()
+        })
+    }
+
+    fn true_pose_wins(config: SensorModelConfig) {
+        let map = room();
+        let truth = Pose2::new(1.12, 1.47, 0.3);
+        let scan = scan_from(&map, truth);
+        let model = SensorModel::build(&config, &map);
+        let best = model.log_likelihood(truth.x, truth.y, truth.theta, &scan);
+        let d = 0.1;
+        let five = 5f64.to_radians();
+        for (dx, dy, dth) in [
+            (d, 0.0, 0.0),
+            (-d, 0.0, 0.0),
+            (0.0, d, 0.0),
+            (0.0, -d, 0.0),
+            (0.0, 0.0, five),
+            (0.0, 0.0, -five),
+        ] {
+            let other = model.log_likelihood(truth.x + dx, truth.y + dy, truth.theta + dth, &scan);
+            assert!(
+                best > other,
+                "{config:?}: true {best} vs displaced ({dx},{dy},{dth}) {other}"
+            );
+        }
+    }
+
+    #[test]
+    fn likelihood_field_true_pose_outscores_displaced() {
+        true_pose_wins(SensorModelConfig::default());
+    }
+
+    #[test]
+    fn report_model_true_pose_outscores_displaced() {
+        true_pose_wins(SensorModelConfig::Report(ReportModelConfig::default()));
+    }
+
+    #[test]
+    fn likelihood_field_separates_by_far_more_than_the_report() {
+        // The weight ratio between the true pose and one 0.1 m off.
+        let map = room();
+        let truth = Pose2::new(1.12, 1.47, 0.3);
+        let scan = scan_from(&map, truth);
+        let ratio = |cfg: SensorModelConfig| {
+            let m = SensorModel::build(&cfg, &map);
+            (m.log_likelihood(truth.x, truth.y, truth.theta, &scan)
+                - m.log_likelihood(truth.x + 0.1, truth.y, truth.theta, &scan))
+            .exp()
+        };
+        let field = ratio(SensorModelConfig::default());
+        let report = ratio(SensorModelConfig::Report(ReportModelConfig::default()));
+        assert!(
+            field > 1e6 && field > 1000.0 * report,
+            "field {field}, report {report}"
+        );
+    }
+
+    #[test]
+    fn weights_normalise_in_log_space() {
+        let mut p = Particles::at_pose(3, Pose2::default());
+        apply_log_likelihoods(&mut p, &[-1000.0, -1001.0, -2000.0]);
+        let s: f64 = p.weight.iter().sum();
+        assert!((s - 1.0).abs() < 1e-12);
+        assert!((p.weight[0] / p.weight[1] - std::f64::consts::E).abs() < 1e-9);
+        assert!(p.weight[2] < 1e-300);
+    }
+}

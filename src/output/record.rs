@@ -1,0 +1,61 @@
+//! The run record (`Record` stage): every pose estimate, odometry sample and reference
+//! pose of the run, kept for the output files and metrics.
+
+use bevy_app::{App, Plugin};
+use bevy_ecs::prelude::*;
+
+use crate::app::{PoseEstimate, SensorInbox};
+use crate::geometry::StampedPose;
+use crate::schedule::{RobotSystems, Tick};
+
+/// Everything recorded during a run, time-sorted.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct RunRecord {
+    /// The estimate at each processed scan.
+    pub estimates: Vec<StampedPose>,
+    /// Every odometry sample.
+    pub odometry: Vec<StampedPose>,
+    /// Every reference (truth) pose.
+    pub truth: Vec<StampedPose>,
+}
+
+fn push_sorted(track: &mut Vec<StampedPose>, p: StampedPose) {
+    if track.last().is_none_or(|l| p.t > l.t) {
+        track.push(p);
+    }
+}
+
+/// Appends this tick's estimate, odometry and truth.
+fn record_run(inbox: Res<SensorInbox>, estimate: Res<PoseEstimate>, mut record: ResMut<RunRecord>) {
+    if estimate.fresh {
+        push_sorted(
+            &mut record.estimates,
+            StampedPose {
+                t: estimate.time_s,
+                pose: estimate.pose,
+            },
+        );
+    }
+    for o in &inbox.odometry {
+        push_sorted(
+            &mut record.odometry,
+            StampedPose {
+                t: o.time_s,
+                pose: o.pose,
+            },
+        );
+    }
+    for t in &inbox.truth {
+        push_sorted(&mut record.truth, *t);
+    }
+}
+
+/// The recording plugin.
+pub struct RecordPlugin;
+
+impl Plugin for RecordPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<RunRecord>()
+            .add_systems(Tick, record_run.in_set(RobotSystems::Record));
+    }
+}

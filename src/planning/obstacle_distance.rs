@@ -1,0 +1,204 @@
+//! The planner's obstacle distance grid (`Distances` stage): for every cell, the distance
+//! in metres from its centre to the centre of the nearest cell the robot must not enter.
+//!
+//! For planning, unknown cells (log odds 0) are as bad as occupied ones (> 0): only cells
+//! known free (< 0) get a positive distance. With `O` the set of such obstacle cells,
+//! `d(c) = res * min_{o in O} |c - o|` (0 on obstacles), computed by the exact Euclidean
+//! transform of Felzenszwalb & Huttenlocher (2012) in [`distance_transform`].
+//!
+//! Maps change a few cells at a time and most changes only move log odds within one sign,
+//! so [`ObstacleDistanceGrid::update`] keeps the last obstacle classification and redoes
+//! the transform only when some cell changed class: an unchanged map costs one comparison
+//! pass. Every recomputation takes a fresh, process-wide unique [`stamp`](ObstacleDistanceGrid::stamp)
+//! so that caches built on the grid (the planner's passability masks) know when to rebuild.
+//!
+//! The course judges a pose safe when no occupied cell lies within the robot radius,
+//! distance included, so a cell clears a radius `r` only when `d > r` strictly
+//! ([`clears`]).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::mapping::distance_grid::distance_transform;
+use crate::mapping::{Cell, GridGeometry, OccupancyGrid};
+
+/// Source of unique stamps; 0 is never handed out.
+static NEXT_STAMP: AtomicU64 = AtomicU64::new(1);
+
+/// Slack for comparing an f32 distance to a radius: a distance that equals the radius in
+/// exact arithmetic may round either side of it (e.g. `0.1f32 as f64 > 0.1`).
+const CLEARANCE_EPS_M: f64 = 1e-5;
+
+/// True when a cell at obstacle distance `distance_m` keeps a robot of radius `radius_m`
+/// clear of every obstacle: `d > r`, with distances within 1e-5 m of `r` counted as equal
+/// (so as not clear), since an obstacle exactly at the radius makes a pose unsafe.
+#[inline]
+pub fn clears(distance_m: f32, radius_m: f64) -> bool {
+    f64::from(distance_m) > radius_m + CLEARANCE_EPS_M
+}
+
+/// Whether a log-odds value is an obstacle for planning: occupied or unknown.
+#[inline]
+fn is_obstacle(log_odds: i8) -> bool {
+    log_odds >= 0
+}
+
+/// Distances to the nearest occupied-or-unknown cell, kept in step with a map.
+#[derive(Clone, Debug)]
+pub struct ObstacleDistanceGrid {
+    geometry: GridGeometry,
+    distances_m: Vec<f32>,
+    /// The obstacle class of every cell at the last recomputation.
+    obstacle: Vec<bool>,
+    stamp: u64,
+}
+
+impl ObstacleDistanceGrid {
+    /// The distance grid of `grid`.
+    pub fn new(grid: &OccupancyGrid) -> Self {
+        let mut out = Self {
+            geometry: grid.geometry,
+            distances_m: Vec::new(),
+            obstacle: Vec::new(),
+            stamp: 0,
+        };
+        out.recompute(grid);
+        out
+    }
+
+    /// Brings the distances up to date with `grid`; returns true when they were recomputed,
+    /// which happens only when the geometry or some cell's obstacle class changed.
+    pub fn update(&mut self, grid: &OccupancyGrid) -> bool {
+        let same = grid.geometry == self.geometry
+            && grid.cells.len() == self.obstacle.len()
+            && grid
+                .cells
+                .iter()
+                .zip(&self.obstacle)
+                .all(|(&l, &o)| is_obstacle(l) == o);
+        if !same {
+            self.recompute(grid);
+        }
+        !same
+    }
+
+    fn recompute(&mut self, grid: &OccupancyGrid) {
+        self.geometry = grid.geometry;
+        self.obstacle.clear();
+        self.obstacle
+            .extend(grid.cells.iter().map(|&l| is_obstacle(l)));
+        let obstacle = &self.obstacle;
+        self.distances_m = distance_transform(&self.geometry, |i| obstacle[i]);
+        self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Where the grid lies.
+    #[inline]
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geometry
+    }
+
+    /// Row-major distances in metres (0 on obstacles, infinity when the map has none).
+    #[inline]
+    pub fn distances_m(&self) -> &[f32] {
+        &self.distances_m
+    }
+
+    /// Distance of a cell in metres; `None` off the grid.
+    #[inline]
+    pub fn distance(&self, c: Cell) -> Option<f32> {
+        self.geometry.index(c).map(|i| self.distances_m[i])
+    }
+
+    /// True when the cell is on the grid and keeps a robot of `radius_m` clear ([`clears`]).
+    #[inline]
+    pub fn is_traversable(&self, c: Cell, radius_m: f64) -> bool {
+        self.distance(c).is_some_and(|d| clears(d, radius_m))
+    }
+
+    /// A stamp unique to this recomputation across the process: equal stamps mean equal
+    /// distances, so caches keyed on it never serve a stale grid.
+    #[inline]
+    pub fn stamp(&self) -> u64 {
+        self.stamp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The course's distance check: a 25x25 grid at 0.1 m, unknown border ring (index 0 and
+    /// 24), occupied ring at 1 and 23, free inside.
+    fn ringed() -> OccupancyGrid {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 25,
+            height: 25,
+            meters_per_cell: 0.1,
+        };
+        let mut grid = OccupancyGrid::new(g);
+        for y in 0..25 {
+            for x in 0..25 {
+                let ring = x.min(y).min(24 - x).min(24 - y);
+                let v = match ring {
+                    0 => 0,
+                    1 => 100,
+                    _ => -100,
+                };
+                grid.set(Cell::new(x, y), v);
+            }
+        }
+        grid
+    }
+
+    #[test]
+    fn course_ring_distances() {
+        let grid = ringed();
+        let d = ObstacleDistanceGrid::new(&grid);
+        for y in 0..25 {
+            for x in 0..25 {
+                let c = Cell::new(x, y);
+                let got = d.distance(c).unwrap();
+                if grid.get(c).unwrap() >= 0 {
+                    assert_eq!(got, 0.0, "{c:?}");
+                } else {
+                    let want = (x - 1).min(23 - x).min(y - 1).min(23 - y) as f32 * 0.1;
+                    assert!((got - want).abs() < 1e-4, "{c:?}: {got} vs {want}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn update_recomputes_only_on_class_change() {
+        let mut grid = ringed();
+        let mut d = ObstacleDistanceGrid::new(&grid);
+        let stamp = d.stamp();
+        // Same classes, other values: no recomputation.
+        grid.set(Cell::new(12, 12), -3);
+        grid.set(Cell::new(1, 5), 7);
+        assert!(!d.update(&grid));
+        assert_eq!(d.stamp(), stamp);
+        // A free cell turns unknown: recomputed, with a new stamp.
+        grid.set(Cell::new(12, 12), 0);
+        assert!(d.update(&grid));
+        assert_ne!(d.stamp(), stamp);
+        assert_eq!(d.distance(Cell::new(12, 12)), Some(0.0));
+        assert!((d.distance(Cell::new(12, 14)).unwrap() - 0.2).abs() < 1e-6);
+        assert!(!d.update(&grid));
+    }
+
+    #[test]
+    fn clearance_is_strict_at_the_radius() {
+        // 2 cells of 0.05 m is exactly the 0.1 m radius: not clear (the course counts it).
+        assert!(!clears((2.0f64 * 0.05) as f32, 0.1));
+        assert!(clears(((5.0f64).sqrt() * 0.05) as f32, 0.1));
+        assert!(!clears(0.0, 0.0));
+        assert!(clears(f32::INFINITY, 0.1));
+        let d = ObstacleDistanceGrid::new(&ringed());
+        assert!(d.is_traversable(Cell::new(3, 12), 0.1));
+        assert!(!d.is_traversable(Cell::new(2, 12), 0.1));
+        assert!(!d.is_traversable(Cell::new(-1, 12), 0.0));
+    }
+}

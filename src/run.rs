@@ -1,0 +1,282 @@
+//! Running a scenario end to end: build the simulator and the app, tick until the task
+//! completes or the time runs out, then write the outputs.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use bevy_app::App;
+use bevy_ecs::schedule::LogLevel;
+use serde::Serialize;
+
+use crate::app::{CurrentScan, StackSetup, build_app, step};
+use crate::config::{FilterConfig, StackConfig};
+use crate::control::plugin::{Mission, MissionStatus};
+use crate::geometry::{StampedPose, interpolate_track};
+use crate::localization::plugin::ParticleSet;
+use crate::mapping::plugin::OccupancyMap;
+use crate::output::metrics::error_stats;
+use crate::output::record::RunRecord;
+use crate::output::render::MapImage;
+use crate::output::tum::write_tum;
+use crate::scenario::Scenario;
+use crate::schedule::TICK_PERIOD_S;
+use crate::sim::plugin::{SimPlugin, SimState};
+use crate::sim::simulator::Simulator;
+use crate::sim::world::World as TrueWorld;
+
+/// Command-line overrides of a scenario.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output directory (default `out/<scenario name>`).
+    pub out_dir: Option<PathBuf>,
+    /// Replaces the scenario's seed.
+    pub seed: Option<u64>,
+    /// Replaces the particle count.
+    pub particles: Option<usize>,
+    /// Use the report's models instead of the defaults.
+    pub report_models: bool,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// The figures of a run, written to `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Metrics {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed used.
+    pub seed: u64,
+    /// Particle count.
+    pub particles: usize,
+    /// Mean SLAM position error against the truth at each scan, m.
+    pub pose_error_mean_m: f64,
+    /// Largest SLAM position error, m.
+    pub pose_error_max_m: f64,
+    /// Standard deviation of the SLAM position error, m.
+    pub pose_error_std_m: f64,
+    /// Mean SLAM heading error, degrees.
+    pub heading_error_mean_deg: f64,
+    /// Mean dead-reckoning position error at the same times, m.
+    pub odometry_error_mean_m: f64,
+    /// Largest dead-reckoning position error, m.
+    pub odometry_error_max_m: f64,
+    /// Ticks run.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run (not of the output writing), s.
+    pub wall_time_s: f64,
+    /// Scans processed.
+    pub scans: u64,
+    /// Scans skipped (several in one tick).
+    pub scans_skipped: u64,
+    /// Collision episodes of the simulated robot.
+    pub collisions: u64,
+    /// The task's end state.
+    pub mission_status: MissionStatus,
+    /// Waypoints reached of those given.
+    pub waypoints_reached: usize,
+    /// Waypoints given.
+    pub waypoints_total: usize,
+}
+
+/// The stack configuration after the command-line overrides.
+pub fn effective_stack(scenario: &Scenario, opts: &RunOptions) -> StackConfig {
+    let mut stack = scenario.stack.clone();
+    if opts.report_models {
+        let particles = stack.filter.particles;
+        stack.filter = FilterConfig {
+            particles,
+            ..FilterConfig::report()
+        };
+    }
+    if let Some(n) = opts.particles {
+        stack.filter.particles = n;
+    }
+    stack
+}
+
+/// Builds the app for a scenario (simulator source), as `botlab run` does.
+pub fn build_scenario_app(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    ambiguity: LogLevel,
+) -> Result<App> {
+    let seed = opts.seed.unwrap_or(scenario.seed);
+    let grid = scenario
+        .world_grid()
+        .map_err(anyhow::Error::msg)
+        .context("loading the world")?;
+    let sim = Simulator::new(
+        TrueWorld::from_grid(grid),
+        scenario.start,
+        scenario.robot,
+        scenario.odometry_noise,
+        scenario.lidar,
+        seed,
+    )
+    .map_err(anyhow::Error::msg)
+    .context("setting up the simulator")?;
+    let setup = StackSetup {
+        config: effective_stack(scenario, opts),
+        start: scenario.start,
+        seed,
+        prior_map: None,
+    };
+    let mut app = build_app(setup, SimPlugin::new(sim), ambiguity);
+    app.world_mut()
+        .insert_resource(Mission::new(scenario.task.waypoints(&scenario.start)));
+    Ok(app)
+}
+
+/// Ticks the app until the mission ends (plus one second to settle) or `duration_s`.
+pub fn tick_until_done(app: &mut App, duration_s: f64, mut on_tick: impl FnMut(u64)) -> u64 {
+    let max_ticks = (duration_s / TICK_PERIOD_S).round() as u64;
+    let mut settle = None;
+    let mut ticks = 0;
+    while ticks < max_ticks {
+        step(app);
+        ticks += 1;
+        on_tick(ticks);
+        let status = app.world().resource::<Mission>().status;
+        if status != MissionStatus::Running {
+            let left = settle.get_or_insert(10u32);
+            if *left == 0 {
+                break;
+            }
+            *left -= 1;
+        }
+    }
+    ticks
+}
+
+/// Interpolates `track` at the times of `at` (skipping times outside it).
+pub fn resample_track(track: &[StampedPose], at: &[StampedPose]) -> Vec<StampedPose> {
+    at.iter()
+        .filter_map(|p| interpolate_track(track, p.t).map(|pose| StampedPose { t: p.t, pose }))
+        .collect()
+}
+
+/// Runs a scenario and writes its outputs; returns the metrics.
+pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let mut app = build_scenario_app(scenario, opts, LogLevel::Warn)?;
+    let max_ticks = (scenario.duration_s / TICK_PERIOD_S).round() as u64;
+    let bar = opts.progress.then(|| {
+        let b = indicatif::ProgressBar::new(max_ticks);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} ticks ({elapsed})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b.set_prefix(scenario.name.clone());
+        b
+    });
+    let started = Instant::now();
+    let ticks = tick_until_done(&mut app, scenario.duration_s, |t| {
+        if let Some(b) = &bar
+            && t % 10 == 0
+        {
+            b.set_position(t);
+        }
+    });
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let metrics = collect_metrics(&app, scenario, opts, ticks, wall);
+    write_outputs(&app, &out_dir)
+        .with_context(|| format!("writing outputs to {}", out_dir.display()))?;
+    std::fs::write(
+        out_dir.join("metrics.json"),
+        serde_json::to_string_pretty(&metrics)? + "\n",
+    )
+    .with_context(|| format!("writing {}", out_dir.join("metrics.json").display()))?;
+    Ok(metrics)
+}
+
+/// The figures of a finished run.
+pub fn collect_metrics(
+    app: &App,
+    scenario: &Scenario,
+    opts: &RunOptions,
+    ticks: u64,
+    wall_time_s: f64,
+) -> Metrics {
+    let w = app.world();
+    let record = w.resource::<RunRecord>();
+    let slam = error_stats(&record.estimates, &record.truth);
+    let odom = error_stats(
+        &resample_track(&record.odometry, &record.estimates),
+        &record.truth,
+    );
+    let mission = w.resource::<Mission>();
+    Metrics {
+        scenario: scenario.name.clone(),
+        seed: opts.seed.unwrap_or(scenario.seed),
+        particles: w.resource::<ParticleSet>().0.len(),
+        pose_error_mean_m: slam.mean_m,
+        pose_error_max_m: slam.max_m,
+        pose_error_std_m: slam.std_m,
+        heading_error_mean_deg: slam.heading_mean_deg,
+        odometry_error_mean_m: odom.mean_m,
+        odometry_error_max_m: odom.max_m,
+        steps: ticks,
+        sim_time_s: ticks as f64 * TICK_PERIOD_S,
+        wall_time_s,
+        scans: record.estimates.len() as u64,
+        scans_skipped: w.resource::<CurrentScan>().skipped_total,
+        collisions: w
+            .get_resource::<SimState>()
+            .map_or(0, |s| s.sim.collision_count()),
+        mission_status: mission.status,
+        waypoints_reached: mission.index.min(mission.waypoints.len()),
+        waypoints_total: mission.waypoints.len(),
+    }
+}
+
+/// Writes the trajectories, maps and picture of a finished run into `dir`.
+pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let w = app.world();
+    let record = w.resource::<RunRecord>();
+    let map = &w.resource::<OccupancyMap>().grid;
+    write_tum(&dir.join("slam.tum"), &record.estimates)?;
+    write_tum(
+        &dir.join("truth.tum"),
+        &resample_track(&record.truth, &record.estimates),
+    )?;
+    write_tum(
+        &dir.join("odometry.tum"),
+        &resample_track(&record.odometry, &record.estimates),
+    )?;
+    crate::mapping::map_file::write_map(map, &dir.join("map.map"))?;
+    crate::mapping::ros_map::write_pgm_yaml(map, &dir.join("map.pgm"), &dir.join("map.yaml"))?;
+    let mut img = MapImage::new(map, 3);
+    let poses = |t: &[StampedPose]| t.iter().map(|p| p.pose).collect::<Vec<_>>();
+    img.draw_track(&poses(&record.truth), TRUTH_COLOR);
+    img.draw_track(&poses(&record.odometry), ODOMETRY_COLOR);
+    img.draw_track(&poses(&record.estimates), SLAM_COLOR);
+    let particles = &w.resource::<ParticleSet>().0;
+    let pts: Vec<(f64, f64)> = (0..particles.len())
+        .map(|i| (particles.x[i], particles.y[i]))
+        .collect();
+    img.draw_points(&pts, PARTICLE_COLOR, 0);
+    img.save_png(&dir.join("map.png"))?;
+    Ok(())
+}
+
+/// Colour of the true trajectory in `map.png` (green).
+pub const TRUTH_COLOR: [u8; 3] = [0, 170, 0];
+/// Colour of the odometry trajectory (red).
+pub const ODOMETRY_COLOR: [u8; 3] = [220, 0, 0];
+/// Colour of the SLAM trajectory (blue).
+pub const SLAM_COLOR: [u8; 3] = [0, 60, 255];
+/// Colour of the final particles (orange).
+pub const PARTICLE_COLOR: [u8; 3] = [255, 140, 0];

@@ -1,0 +1,325 @@
+//! Scenario files (`scenarios/*.ron`): a world, a start pose, the robot, sensor and
+//! noise parameters, the stack's parameters, the task, a duration and a seed.
+//!
+//! Loading names the file on every error: RON syntax errors and unknown or missing
+//! fields come with the line and column, value errors with the field path. Paths inside
+//! a scenario are relative to the scenario file; files shipped in `assets/` are also
+//! embedded in the binary, so the default scenario runs from anywhere.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::StackConfig;
+use crate::control::Waypoint;
+use crate::geometry::Pose2;
+use crate::mapping::OccupancyGrid;
+use crate::sim::diff_drive::RobotConfig;
+use crate::sim::lidar_sim::LidarConfig;
+use crate::sim::wheel_odometry::OdometryNoiseConfig;
+use crate::sim::world::AsciiWorld;
+
+/// The files of `assets/`, embedded, looked up by file name when not found on disk.
+pub const EMBEDDED_ASSETS: &[(&str, &str)] =
+    &[("hex_arena.map", include_str!("../assets/hex_arena.map"))];
+
+/// The default scenario (what `botlab run` with no file, and `cargo run`, execute).
+pub const DEFAULT_SCENARIO: (&str, &str) = (
+    "scenarios/looper.ron",
+    include_str!("../scenarios/looper.ron"),
+);
+
+/// Where the true world comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum WorldSource {
+    /// A course `.map` file (occupied cells are walls), relative to the scenario.
+    MapFile(String),
+    /// A world drawn in the scenario itself.
+    Ascii(AsciiWorld),
+}
+
+/// What the robot does.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Task {
+    /// Drive through these waypoints in order.
+    Waypoints(Vec<Waypoint>),
+    /// The Looper challenge: `laps` counter-clockwise laps of a square of side `side_m`
+    /// whose first corner is the start pose and first side lies along its heading.
+    Looper {
+        /// Number of laps.
+        laps: u32,
+        /// Side of the square, m.
+        side_m: f64,
+    },
+}
+
+impl Task {
+    /// The waypoints of the task from `start`.
+    pub fn waypoints(&self, start: &Pose2) -> Vec<Waypoint> {
+        match self {
+            Task::Waypoints(w) => w.clone(),
+            Task::Looper { laps, side_m } => {
+                let s = *side_m;
+                let corners = [(s, 0.0), (s, s), (0.0, s), (0.0, 0.0)];
+                let mut out = Vec::new();
+                for _ in 0..*laps {
+                    for &(x, y) in &corners {
+                        let p = start.compose(&Pose2::new(x, y, 0.0));
+                        out.push(Waypoint {
+                            x: p.x,
+                            y: p.y,
+                            theta: None,
+                        });
+                    }
+                }
+                if let Some(last) = out.last_mut() {
+                    last.theta = Some(start.theta);
+                }
+                out
+            }
+        }
+    }
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name; outputs go to `out/<name>` by default.
+    pub name: String,
+    /// The true world.
+    pub world: WorldSource,
+    /// The true start pose (the stack starts there too unless told otherwise).
+    pub start: Pose2,
+    /// Robot geometry and limits (MBot Classic by default).
+    #[serde(default)]
+    pub robot: RobotConfig,
+    /// Simulated wheel odometry errors (set from the course log by default).
+    #[serde(default)]
+    pub odometry_noise: OdometryNoiseConfig,
+    /// Simulated RPLidar A1.
+    #[serde(default)]
+    pub lidar: LidarConfig,
+    /// The stack's parameters.
+    #[serde(default)]
+    pub stack: StackConfig,
+    /// What the robot does.
+    pub task: Task,
+    /// Longest simulated time, s; the run ends earlier when the task completes.
+    pub duration_s: f64,
+    /// Seed of every random stream (simulator and filter).
+    pub seed: u64,
+    /// Directory the scenario was read from (paths resolve against it).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+/// A scenario that failed to load, with the file and place.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// What failed.
+        source: std::io::Error,
+    },
+    /// RON syntax, an unknown or missing field, a wrong type.
+    #[error("{file}:{line}:{col}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// Line (from 1).
+        line: usize,
+        /// Column (from 1).
+        col: usize,
+        /// What was wrong.
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{file}: {field}: {message}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// The field path.
+        field: String,
+        /// What was wrong.
+        message: String,
+    },
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::parse(&text, &file, base)
+    }
+
+    /// Parses and checks scenario text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str, base_dir: PathBuf) -> Result<Self, ScenarioError> {
+        let mut s: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: file.to_string(),
+            line: e.span.start.line,
+            col: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+        s.base_dir = base_dir;
+        s.validate()
+            .map_err(|(field, message)| ScenarioError::Invalid {
+                file: file.to_string(),
+                field,
+                message,
+            })?;
+        Ok(s)
+    }
+
+    /// The embedded default scenario.
+    pub fn default_scenario() -> Self {
+        Self::parse(
+            DEFAULT_SCENARIO.1,
+            DEFAULT_SCENARIO.0,
+            PathBuf::from("scenarios"),
+        )
+        .expect("the embedded scenario is valid")
+    }
+
+    fn validate(&self) -> Result<(), (String, String)> {
+        fn field(f: &'static str) -> impl Fn(String) -> (String, String) {
+            move |m| (f.to_string(), m)
+        }
+        self.robot.validate().map_err(field("robot"))?;
+        self.lidar.validate().map_err(field("lidar"))?;
+        self.odometry_noise
+            .validate()
+            .map_err(field("odometry_noise"))?;
+        self.stack.validate().map_err(field("stack"))?;
+        if let WorldSource::Ascii(a) = &self.world {
+            a.validate().map_err(field("world"))?;
+        }
+        if !(self.duration_s > 0.0 && self.duration_s.is_finite()) {
+            return Err(("duration_s".into(), "must be a finite number > 0".into()));
+        }
+        if let Task::Looper { laps, side_m } = &self.task
+            && (*laps == 0 || !(*side_m > 0.0))
+        {
+            return Err((
+                "task".into(),
+                "Looper needs laps >= 1 and side_m > 0".into(),
+            ));
+        }
+        if ![self.start.x, self.start.y, self.start.theta]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(("start".into(), "must be finite".into()));
+        }
+        Ok(())
+    }
+
+    /// Resolves a path of the scenario: relative to its directory, else an embedded
+    /// asset of the same file name.
+    pub fn read_asset(&self, rel: &str) -> Result<(String, String), String> {
+        let p = self.base_dir.join(rel);
+        match std::fs::read_to_string(&p) {
+            Ok(t) => Ok((p.display().to_string(), t)),
+            Err(e) => {
+                let name = Path::new(rel)
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .unwrap_or(rel);
+                EMBEDDED_ASSETS
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(n, t)| (format!("<embedded>/{n}"), t.to_string()))
+                    .ok_or_else(|| format!("{}: {e}", p.display()))
+            }
+        }
+    }
+
+    /// The true world's grid.
+    pub fn world_grid(&self) -> Result<OccupancyGrid, String> {
+        match &self.world {
+            WorldSource::MapFile(rel) => {
+                let (name, text) = self.read_asset(rel)?;
+                crate::mapping::map_file::parse_map(&text, &name).map_err(|e| e.to_string())
+            }
+            WorldSource::Ascii(a) => a
+                .to_world()
+                .map(|w| w.grid)
+                .map_err(|e| format!("world: {e}")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#####"(
+        name: "t",
+        world: Ascii((meters_per_cell: 0.1, rows: ["####", "#..#", "####"])),
+        start: (x: 0.15, y: 0.15, theta: 0.0),
+        task: Looper(laps: 1, side_m: 0.5),
+        duration_s: 10.0,
+        seed: 1,
+    )"#####;
+
+    #[test]
+    fn minimal_scenario_loads_with_documented_defaults() {
+        let s = Scenario::parse(MINIMAL, "t.ron", PathBuf::new()).unwrap();
+        assert_eq!(s.stack, StackConfig::default());
+        assert_eq!(s.task.waypoints(&s.start).len(), 4);
+    }
+
+    #[test]
+    fn unknown_field_names_file_line_and_field() {
+        let bad = MINIMAL.replace("seed: 1,", "seed: 1,\n        sed: 2,");
+        let e = Scenario::parse(&bad, "bad.ron", PathBuf::new())
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("bad.ron:8:"), "{e}");
+        assert!(e.contains("sed"), "{e}");
+    }
+
+    #[test]
+    fn nested_unknown_field_and_bad_value_are_named() {
+        let bad = MINIMAL.replace(
+            "seed: 1,",
+            "seed: 1,\n stack: (filter: (particles: 10, noise: 1)),",
+        );
+        let e = Scenario::parse(&bad, "bad.ron", PathBuf::new())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.ron:8:") && e.contains("noise"), "{e}");
+        let bad = MINIMAL.replace("seed: 1,", "seed: 1,\n stack: (filter: (particles: 0)),");
+        let e = Scenario::parse(&bad, "bad.ron", PathBuf::new())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.ron: stack: filter.particles"), "{e}");
+        let bad = MINIMAL.replace("duration_s: 10.0", "duration_s: -1.0");
+        let e = Scenario::parse(&bad, "bad.ron", PathBuf::new())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("duration_s"), "{e}");
+    }
+
+    #[test]
+    fn looper_square_follows_the_start_heading() {
+        let start = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let w = Task::Looper {
+            laps: 2,
+            side_m: 1.0,
+        }
+        .waypoints(&start);
+        assert_eq!(w.len(), 8);
+        assert!((w[0].x - 1.0).abs() < 1e-12 && (w[0].y - 3.0).abs() < 1e-12);
+        assert!((w[1].x - 0.0).abs() < 1e-12 && (w[1].y - 3.0).abs() < 1e-12);
+        assert_eq!(w[7].theta, Some(std::f64::consts::FRAC_PI_2));
+    }
+}
