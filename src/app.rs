@@ -12,11 +12,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::StackConfig;
 use crate::control::plugin::ControlPlugin;
+use crate::exploration::plugin::ExplorationPlugin;
 use crate::geometry::{Pose2, StampedPose};
 use crate::localization::plugin::LocalizationPlugin;
 use crate::localization::scan_points::ScanPoints;
 use crate::mapping::plugin::MappingPlugin;
 use crate::output::record::RecordPlugin;
+use crate::planning::plugin::PlanningPlugin;
 use crate::schedule::{TICK_PERIOD_S, Tick, configure_tick};
 use crate::sensor::{Odometry, Scan, VelocityCommand};
 
@@ -122,6 +124,8 @@ pub fn build_app(setup: StackSetup, source: impl Plugin, ambiguity: LogLevel) ->
     app.add_plugins((
         LocalizationPlugin::new(&setup),
         MappingPlugin::new(&setup),
+        PlanningPlugin::new(&setup),
+        ExplorationPlugin::new(&setup),
         ControlPlugin::new(&setup),
         RecordPlugin,
         source,

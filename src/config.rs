@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::app::Mode;
 use crate::control::RtrConfig;
+use crate::exploration::ExplorationConfig;
 use crate::localization::{ActionModelConfig, ResamplePolicy, SensorModelConfig};
 use crate::mapping::ScanInsertConfig;
+use crate::planning::astar::AstarConfig;
 
 /// Size and resolution of the map the stack builds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,7 +85,7 @@ impl FilterConfig {
 }
 
 /// All parameters of the stack: mode, filter, map, controller.
-#[derive(Resource, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Resource, Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StackConfig {
     /// Mapping, localization or SLAM. Default SLAM.
@@ -94,6 +96,29 @@ pub struct StackConfig {
     pub map: MapConfig,
     /// The waypoint controller (report Table I gains by default).
     pub controller: RtrConfig,
+    /// A*. Default: wall cost on, and a clearance `robot_radius_m` of 0.15 m: the
+    /// MBot's 0.1 m plus 0.05 m for localization and tracking error, since simplified
+    /// paths run straight along the edge of the allowed region (the course's A* test
+    /// judges at 0.1 m and `botlab astar-test` uses that).
+    pub planning: AstarConfig,
+    /// Frontier exploration.
+    pub exploration: ExplorationConfig,
+}
+
+impl Default for StackConfig {
+    fn default() -> Self {
+        Self {
+            mode: Mode::default(),
+            filter: FilterConfig::default(),
+            map: MapConfig::default(),
+            controller: RtrConfig::default(),
+            planning: AstarConfig {
+                robot_radius_m: 0.15,
+                ..AstarConfig::default()
+            },
+            exploration: ExplorationConfig::default(),
+        }
+    }
 }
 
 impl StackConfig {

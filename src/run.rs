@@ -12,14 +12,23 @@ use serde::Serialize;
 use crate::app::{CurrentScan, StackSetup, build_app, step};
 use crate::config::{FilterConfig, StackConfig};
 use crate::control::plugin::{Mission, MissionStatus};
+use crate::exploration::plugin::Exploration;
+use crate::exploration::{ExplorationState, Explorer};
+use crate::geometry::Pose2;
 use crate::geometry::{StampedPose, interpolate_track};
 use crate::localization::plugin::ParticleSet;
+use crate::mapping::OccupancyGrid;
 use crate::mapping::plugin::OccupancyMap;
+use crate::output::coverage::{explored_fraction, reachable_area};
 use crate::output::metrics::error_stats;
 use crate::output::record::RunRecord;
-use crate::output::render::MapImage;
+use crate::output::render::{
+    FRONTIER_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR, SLAM_POSE_COLOR,
+    TRUE_POSE_COLOR,
+};
 use crate::output::tum::write_tum;
-use crate::scenario::Scenario;
+use crate::planning::plugin::PathPlan;
+use crate::scenario::{Scenario, Task};
 use crate::schedule::TICK_PERIOD_S;
 use crate::sim::plugin::{SimPlugin, SimState};
 use crate::sim::simulator::Simulator;
@@ -79,6 +88,17 @@ pub struct Metrics {
     pub waypoints_reached: usize,
     /// Waypoints given.
     pub waypoints_total: usize,
+    /// Exploration only: the share of the true world's reachable free area the map
+    /// knows to be free.
+    pub explored_fraction: Option<f64>,
+    /// Exploration only: distance from the true final position to the start, m.
+    pub home_error_m: Option<f64>,
+    /// Exploration only: the explorer's final state.
+    pub exploration_state: Option<ExplorationState>,
+    /// Exploration only: frontier targets driven to.
+    pub frontier_targets: Option<u32>,
+    /// Paths planned (first plans and replans).
+    pub plans: u64,
 }
 
 /// The stack configuration after the command-line overrides.
@@ -127,6 +147,10 @@ pub fn build_scenario_app(
     let mut app = build_app(setup, SimPlugin::new(sim), ambiguity);
     app.world_mut()
         .insert_resource(Mission::new(scenario.task.waypoints(&scenario.start)));
+    if scenario.task == Task::Explore {
+        app.world_mut()
+            .insert_resource(Exploration(Some(Explorer::new(scenario.start))));
+    }
     Ok(app)
 }
 
@@ -139,8 +163,7 @@ pub fn tick_until_done(app: &mut App, duration_s: f64, mut on_tick: impl FnMut(u
         step(app);
         ticks += 1;
         on_tick(ticks);
-        let status = app.world().resource::<Mission>().status;
-        if status != MissionStatus::Running {
+        if task_finished(app) {
             let left = settle.get_or_insert(10u32);
             if *left == 0 {
                 break;
@@ -149,6 +172,18 @@ pub fn tick_until_done(app: &mut App, duration_s: f64, mut on_tick: impl FnMut(u
         }
     }
     ticks
+}
+
+/// True when the task is over: exploration completed or failed, or (for waypoint
+/// tasks) the mission is no longer running.
+pub fn task_finished(app: &App) -> bool {
+    match app.world().resource::<Exploration>().state() {
+        Some(state) => matches!(
+            state,
+            ExplorationState::Completed | ExplorationState::Failed
+        ),
+        None => app.world().resource::<Mission>().status != MissionStatus::Running,
+    }
 }
 
 /// Interpolates `track` at the times of `at` (skipping times outside it).
@@ -217,6 +252,11 @@ pub fn collect_metrics(
         &record.truth,
     );
     let mission = w.resource::<Mission>();
+    let explorer = w.resource::<Exploration>().0.as_ref();
+    let world_grid = w
+        .get_resource::<SimState>()
+        .map(|s| s.sim.world().grid.clone())
+        .unwrap_or_else(|| OccupancyGrid::new(w.resource::<OccupancyMap>().grid.geometry));
     Metrics {
         scenario: scenario.name.clone(),
         seed: opts.seed.unwrap_or(scenario.seed),
@@ -238,6 +278,16 @@ pub fn collect_metrics(
         mission_status: mission.status,
         waypoints_reached: mission.index.min(mission.waypoints.len()),
         waypoints_total: mission.waypoints.len(),
+        explored_fraction: explorer.map(|_| {
+            let reach = reachable_area(&world_grid, &scenario.start, scenario.robot.robot_radius_m);
+            explored_fraction(&world_grid, &reach, &w.resource::<OccupancyMap>().grid)
+        }),
+        home_error_m: explorer
+            .and_then(|_| record.truth.last())
+            .map(|p| p.pose.distance(&scenario.start)),
+        exploration_state: explorer.map(|e| e.state),
+        frontier_targets: explorer.map(|e| e.targets_chosen),
+        plans: w.resource::<PathPlan>().plans,
     }
 }
 
@@ -260,23 +310,29 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
     crate::mapping::ros_map::write_pgm_yaml(map, &dir.join("map.pgm"), &dir.join("map.yaml"))?;
     let mut img = MapImage::new(map, 3);
     let poses = |t: &[StampedPose]| t.iter().map(|p| p.pose).collect::<Vec<_>>();
-    img.draw_track(&poses(&record.truth), TRUTH_COLOR);
+    img.draw_track(&poses(&record.truth), TRUE_POSE_COLOR);
     img.draw_track(&poses(&record.odometry), ODOMETRY_COLOR);
-    img.draw_track(&poses(&record.estimates), SLAM_COLOR);
+    img.draw_track(&poses(&record.estimates), SLAM_POSE_COLOR);
     let particles = &w.resource::<ParticleSet>().0;
     let pts: Vec<(f64, f64)> = (0..particles.len())
         .map(|i| (particles.x[i], particles.y[i]))
         .collect();
     img.draw_points(&pts, PARTICLE_COLOR, 0);
+    if let Some(e) = &w.resource::<Exploration>().0 {
+        let cells: Vec<_> = e
+            .frontiers
+            .iter()
+            .flat_map(|f| f.cells.iter().copied())
+            .collect();
+        img.draw_cells(&cells, FRONTIER_COLOR);
+    }
+    let path: Vec<Pose2> = w
+        .resource::<PathPlan>()
+        .path
+        .iter()
+        .map(|&(x, y)| Pose2::new(x, y, 0.0))
+        .collect();
+    img.draw_track(&path, PATH_COLOR);
     img.save_png(&dir.join("map.png"))?;
     Ok(())
 }
-
-/// Colour of the true trajectory in `map.png` (green).
-pub const TRUTH_COLOR: [u8; 3] = [0, 170, 0];
-/// Colour of the odometry trajectory (red).
-pub const ODOMETRY_COLOR: [u8; 3] = [220, 0, 0];
-/// Colour of the SLAM trajectory (blue).
-pub const SLAM_COLOR: [u8; 3] = [0, 60, 255];
-/// Colour of the final particles (orange).
-pub const PARTICLE_COLOR: [u8; 3] = [255, 140, 0];

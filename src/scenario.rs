@@ -51,12 +51,16 @@ pub enum Task {
         /// Side of the square, m.
         side_m: f64,
     },
+    /// The Dungeon Explorer challenge: SLAM and frontier exploration of an unknown
+    /// world, then back to the start pose.
+    Explore,
 }
 
 impl Task {
     /// The waypoints of the task from `start`.
     pub fn waypoints(&self, start: &Pose2) -> Vec<Waypoint> {
         match self {
+            Task::Explore => Vec::new(),
             Task::Waypoints(w) => w.clone(),
             Task::Looper { laps, side_m } => {
                 let s = *side_m;

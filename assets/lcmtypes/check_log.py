@@ -4,6 +4,8 @@ classes lcm-gen made from assets/lcmtypes/*.lcm, and prints the count per channe
 
 Usage: check_log.py LOG GENERATED_PYTHON_DIR
 
+GENERATED_PYTHON_DIR is lcm-gen's --ppath, holding the package botlab_lcm.
+
 The log is read with lcm.EventLog (the LCM event-log format: sync word 0xEDA1DA01,
 event number, timestamp, channel and data lengths, big-endian). Each message is decoded
 with Type.decode(event.data), which checks the type's 8-byte fingerprint, so a
@@ -22,16 +24,13 @@ def main(argv):
     log_path, gen_dir = argv[1], argv[2]
     sys.path.insert(0, gen_dir)
     import lcm  # the `lcm` PyPI package
-    from lidar_t import lidar_t
-    from mbot_encoder_t import mbot_encoder_t
-    from mbot_imu_t import mbot_imu_t
-    from mbot_motor_command_t import mbot_motor_command_t
-    from occupancy_grid_t import occupancy_grid_t
-    from odometry_t import odometry_t
-    from particles_t import particles_t
-    from pose_xyt_t import pose_xyt_t
-    from robot_path_t import robot_path_t
-    from timestamp_t import timestamp_t
+    # check_log.sh generates with `--package-prefix botlab_lcm`: the .lcm files are
+    # package-less like the course's, and lcm-gen's Python output for package-less
+    # nested types (particles_t, robot_path_t) imports the module where it needs the
+    # class, so a package is added at generation time only (it is not hashed).
+    from botlab_lcm import (lidar_t, mbot_encoder_t, mbot_imu_t, mbot_motor_command_t,
+                            occupancy_grid_t, odometry_t, particles_t, pose_xyt_t,
+                            robot_path_t, timestamp_t)
 
     # Channel -> type, as the course code publishes them.
     types = {

@@ -17,11 +17,15 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
+# Pinned to the release this was checked with (1.5.3 ships lcm-gen as a console script);
+# set LCM_PIP_SPEC=lcm to try the newest.
 python3 -m venv "$work/venv"
-"$work/venv/bin/pip" install --quiet lcm
+"$work/venv/bin/pip" install --quiet "${LCM_PIP_SPEC:-lcm==1.5.3}"
 mkdir -p "$work/gen"
-# lcm-gen -p writes one module per package-less type into --ppath.
-"$work/venv/bin/lcm-gen" -p --ppath "$work/gen" "$here"/*.lcm
+# The types are package-less, as in the course; --package-prefix puts the generated
+# modules in a package botlab_lcm, which lcm-gen's Python output needs for nested types
+# (the package is not part of the fingerprint).
+"$work/venv/bin/lcm-gen" -p --package-prefix botlab_lcm --ppath "$work/gen" "$here"/*.lcm
 
 status=0
 for log in "$@"; do

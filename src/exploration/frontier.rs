@@ -234,30 +234,10 @@ pub fn choose_target(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::GridGeometry;
+    use crate::planning::test_grids::grid_from_rows;
 
-    /// A grid at 0.05 m from rows written top first: `#` occupied, `?` unknown, `.` free.
     fn grid(rows: &[&str]) -> OccupancyGrid {
-        let (w, h) = (rows[0].len(), rows.len());
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: w,
-            height: h,
-            meters_per_cell: 0.05,
-        };
-        let mut grid = OccupancyGrid::new(g);
-        for (r, row) in rows.iter().enumerate() {
-            for (x, ch) in row.chars().enumerate() {
-                let v = match ch {
-                    '#' => 100,
-                    '.' => -100,
-                    _ => 0,
-                };
-                grid.set(Cell::new(x as i32, (h - 1 - r) as i32), v);
-            }
-        }
-        grid
+        grid_from_rows(rows, (0.0, 0.0))
     }
 
     /// A corridor open (unknown) at both ends: frontiers at x = 0 and x = 19, y = 2..4.

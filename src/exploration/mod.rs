@@ -1,4 +1,8 @@
 //! Exploration: frontiers of the known map and the choice of where to go next
 //! (`Explore` stage).
 
+pub mod explorer;
 pub mod frontier;
+pub mod plugin;
+
+pub use explorer::{ExplorationConfig, ExplorationState, Explorer};

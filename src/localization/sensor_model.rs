@@ -1,10 +1,15 @@
 //! Sensor models: how well a scan fits the map from a particle's pose.
 //!
 //! **Likelihood field** (default; Probabilistic Robotics, table 6.3): with `dᵢ` the
-//! distance from beam `i`'s endpoint to the nearest occupied cell,
+//! distance from beam `i`'s endpoint to the nearest occupied cell (to the cell's square:
+//! the distance to its centre less half a cell),
 //! `ln p(z | x, m) = Σᵢ ln(z_hit · exp(-dᵢ² / 2σ²) + z_rand)`. Every beam multiplies in,
-//! so the likelihood sharpens with the number of beams, and `ln p` for each cell is
-//! tabulated once per map, leaving one table look-up per beam and particle.
+//! so the likelihood sharpens with the number of beams. The distances are computed once
+//! per map (exact transform); per beam and particle the distance is interpolated
+//! bilinearly between the four nearest cell centres, so the likelihood varies smoothly
+//! with the pose, and `ln p` is read from a table in steps of 1/64 cell. Measuring to
+//! cell centres instead would pull the estimate toward the walls that most beams see
+//! (they end on the walls' faces, half a cell before the centres).
 //!
 //! **Report** (the course report's Algorithm 2): ray-cast each beam from the particle to
 //! the first occupied cell, score `s = Σᵢ 1 / max(|castᵢ - rᵢ|, ε)`, and weigh particles
@@ -18,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use super::particles::Particles;
 use super::rng::CHUNK;
 use super::scan_points::ScanPoints;
-use crate::mapping::distance_grid::squared_cell_distances;
+use crate::mapping::distance_grid::distance_transform;
 use crate::mapping::raycast::cast_ray;
 use crate::mapping::{GridGeometry, OccupancyGrid};
 
@@ -115,12 +120,18 @@ impl SensorModelConfig {
 /// A sensor model made ready for one map: the tabulated field or the ray-cast mask.
 #[derive(Clone, Debug)]
 pub enum SensorModel {
-    /// `ln p` per cell, and the floor value used off the grid.
+    /// Distances per cell and `ln p` tabulated by distance.
     LikelihoodField {
         /// Grid placement.
         geometry: GridGeometry,
-        /// `ln(z_hit exp(-d²/2σ²) + z_rand)` per cell.
-        log_p: Vec<f32>,
+        /// Distance from each cell centre to the nearest obstacle cell centre, m, cut
+        /// at `max_distance_m`.
+        distance_m: Vec<f32>,
+        /// `ln(z_hit exp(-e²/2σ²) + z_rand)` at `d = k / inv_step`, with
+        /// `e = max(d - res/2, 0)` the distance to the obstacle cell's square.
+        table: Vec<f32>,
+        /// Table entries per metre.
+        inv_step: f32,
         /// The value for endpoints off the grid (the value at `max_distance_m`).
         floor: f32,
     },
@@ -141,29 +152,30 @@ impl SensorModel {
     pub fn build(config: &SensorModelConfig, map: &OccupancyGrid) -> Self {
         match *config {
             SensorModelConfig::LikelihoodField(c) => {
-                // Squared distances are whole numbers of cells², so ln p is tabulated
-                // once per distinct value up to the cut instead of per cell.
-                let sq =
-                    squared_cell_distances(&map.geometry, |i| map.cells[i] > c.occupied_threshold);
                 let res = map.geometry.meters_per_cell;
+                let cut = c.max_distance_m as f32;
+                let distance_m =
+                    distance_transform(&map.geometry, |i| map.cells[i] > c.occupied_threshold)
+                        .into_iter()
+                        .map(|d| d.min(cut))
+                        .collect();
                 let two_s2 = 2.0 * c.sigma_m * c.sigma_m;
-                let f = |d: f64| (c.z_hit * (-(d * d) / two_s2).exp() + c.z_rand).ln() as f32;
-                let floor = f(c.max_distance_m);
-                let cut = ((c.max_distance_m / res).powi(2)).ceil() as u32;
-                let table: Vec<f32> = (0..=cut)
-                    .map(|k| {
-                        let d = (k as f64).sqrt() * res;
-                        if d < c.max_distance_m { f(d) } else { floor }
-                    })
-                    .collect();
-                let log_p = sq
-                    .iter()
-                    .map(|&k| if k <= cut { table[k as usize] } else { floor })
+                // An obstacle fills its whole cell: measure to the square, not the centre.
+                let f = |d: f64| {
+                    let e = (d - 0.5 * res).max(0.0);
+                    (c.z_hit * (-(e * e) / two_s2).exp() + c.z_rand).ln() as f32
+                };
+                let inv_step = 64.0 / res;
+                let n = (c.max_distance_m * inv_step).ceil() as usize;
+                let table = (0..=n)
+                    .map(|k| f((k as f64 / inv_step).min(c.max_distance_m)))
                     .collect();
                 Self::LikelihoodField {
                     geometry: map.geometry,
-                    log_p,
-                    floor,
+                    distance_m,
+                    table,
+                    inv_step: inv_step as f32,
+                    floor: f(c.max_distance_m),
                 }
             }
             SensorModelConfig::Report(c) => Self::Report {
@@ -184,30 +196,45 @@ impl SensorModel {
         match self {
             Self::LikelihoodField {
                 geometry: g,
-                log_p,
+                distance_m,
+                table,
+                inv_step,
                 floor,
             } => {
                 let inv = 1.0 / g.meters_per_cell;
-                let (w, h) = (g.width as f64, g.height as f64);
+                // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
+                let (umax, vmax) = (g.width as f64 - 1.0, g.height as f64 - 1.0);
+                let w = g.width;
+                let last = table.len() - 1;
                 let mut sum = 0.0f64;
                 for i in 0..scan.len() {
                     if !scan.hit[i] {
                         continue;
                     }
                     let (ex, ey) = (scan.end_x[i], scan.end_y[i]);
-                    let fx = (x + c * ex - s * ey - g.origin_x) * inv;
-                    let fy = (y + s * ex + c * ey - g.origin_y) * inv;
-                    // On the grid both are >= 0, where truncation equals floor (and is
-                    // much cheaper than a libm call).
-                    let v = if fx >= 0.0 && fy >= 0.0 && fx < w && fy < h {
-                        log_p
-                            .get(fy as usize * g.width + fx as usize)
-                            .copied()
-                            .unwrap_or(*floor)
+                    let u = (x + c * ex - s * ey - g.origin_x) * inv - 0.5;
+                    let v = (y + s * ex + c * ey - g.origin_y) * inv - 0.5;
+                    // The distance, bilinear between the four nearest cell centres: a
+                    // nearest-cell look-up is flat across a cell, and the filter's mean
+                    // then settles anywhere on that plateau. Both are >= 0 here, where
+                    // truncation equals floor (no libm call).
+                    let value = if u >= 0.0 && v >= 0.0 && u < umax && v < vmax {
+                        let (i0, j0) = (u as usize, v as usize);
+                        let (tx, ty) = ((u - i0 as f64) as f32, (v - j0 as f64) as f32);
+                        let k = j0 * w + i0;
+                        match (distance_m.get(k..k + 2), distance_m.get(k + w..k + w + 2)) {
+                            (Some(a), Some(b)) => {
+                                let bottom = a[0] + (a[1] - a[0]) * tx;
+                                let top = b[0] + (b[1] - b[0]) * tx;
+                                let d = bottom + (top - bottom) * ty;
+                                table[((d * inv_step) as usize).min(last)]
+                            }
+                            _ => *floor,
+                        }
                     } else {
                         *floor
                     };
-                    sum += v as f64;
+                    sum += value as f64;
                 }
                 sum
             }
@@ -377,6 +404,26 @@ mod tests {
             field > 1e6 && field > 1000.0 * report,
             "field {field}, report {report}"
         );
+    }
+
+    #[test]
+    fn likelihood_field_peaks_at_a_cell_corner_truth_not_on_a_plateau() {
+        // The truth on a cell corner; an estimate a quarter cell off must score lower.
+        let map = room();
+        let truth = Pose2::new(1.1, 1.5, 0.0);
+        let scan = scan_from(&map, truth);
+        let m = SensorModel::build(&SensorModelConfig::default(), &map);
+        let at =
+            |dx: f64, dy: f64| m.log_likelihood(truth.x + dx, truth.y + dy, truth.theta, &scan);
+        let best = at(0.0, 0.0);
+        for (dx, dy) in [
+            (0.0125, 0.0125),
+            (-0.0125, 0.0),
+            (0.0, 0.0125),
+            (0.02, -0.02),
+        ] {
+            assert!(best > at(dx, dy), "({dx}, {dy}): {best} vs {}", at(dx, dy));
+        }
     }
 
     #[test]

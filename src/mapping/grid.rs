@@ -68,8 +68,17 @@ impl GridGeometry {
     /// The cell holding world point (x, y) (possibly off the grid).
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> Cell {
-        // Truncation equals floor for non-negative values and avoids a libm call.
-        let floor = |v: f64| if v >= 0.0 { v as i32 } else { v.floor() as i32 };
+        // Truncation equals floor for non-negative values and avoids a libm call; NaN
+        // (which `as` would send to 0) goes off the grid.
+        let floor = |v: f64| {
+            if v >= 0.0 {
+                v as i32
+            } else if v.is_nan() {
+                i32::MIN
+            } else {
+                v.floor() as i32
+            }
+        };
         Cell::new(
             floor((x - self.origin_x) / self.meters_per_cell),
             floor((y - self.origin_y) / self.meters_per_cell),
@@ -184,6 +193,7 @@ mod tests {
         assert!(!g.contains(c));
         assert_eq!(g.cell_of(4.999, 4.999), Cell::new(199, 199));
         assert!(!g.contains(g.cell_of(5.0, 0.0)));
+        assert!(!g.contains(g.cell_of(f64::NAN, 0.0)));
     }
 
     #[test]

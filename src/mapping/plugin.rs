@@ -51,16 +51,22 @@ pub struct MappingPlugin {
 }
 
 impl MappingPlugin {
-    /// Starts from the prior map when there is one, else an unknown grid of the
-    /// configured size centred on the origin.
+    /// Starts from the prior map when there is one, else an unknown grid.
     pub fn new(setup: &StackSetup) -> Self {
-        let grid = setup.prior_map.clone().unwrap_or_else(|| {
+        Self {
+            grid: Self::initial_grid(setup),
+        }
+    }
+
+    /// The map a run starts from: the prior map, or an unknown grid of the configured
+    /// size centred on the origin.
+    pub fn initial_grid(setup: &StackSetup) -> OccupancyGrid {
+        setup.prior_map.clone().unwrap_or_else(|| {
             OccupancyGrid::new(GridGeometry::centered(
                 setup.config.map.size_m,
                 setup.config.map.meters_per_cell,
             ))
-        });
-        Self { grid }
+        })
     }
 }
 

@@ -1,5 +1,6 @@
 //! Run outputs: trajectories (TUM), map files, the map picture and metrics.
 
+pub mod coverage;
 pub mod metrics;
 pub mod record;
 pub mod render;

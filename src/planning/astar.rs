@@ -14,29 +14,9 @@ use serde::{Deserialize, Serialize};
 use super::grid_search::GridSearch;
 pub use super::grid_search::{CellPath, NoPath, NoPathReason};
 use super::obstacle_distance::ObstacleDistanceGrid;
-use super::passability::{PassabilityGrid, WallCost};
+use super::passability::PassabilityGrid;
+pub use super::passability::WallCostConfig;
 use crate::mapping::Cell;
-
-/// The wall cost of [`AstarConfig`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WallCostConfig {
-    /// Obstacle distance at which the wall cost falls to zero. Default 0.5 m: corridors
-    /// up to 1 m wide are driven down the middle.
-    pub max_distance_m: f64,
-    /// Extra cost of entering a cell right at the robot radius, in straight steps; it
-    /// falls off quadratically to 0 at `max_distance_m`. Default 1.0; 0 disables it.
-    pub weight: f64,
-}
-
-impl Default for WallCostConfig {
-    fn default() -> Self {
-        Self {
-            max_distance_m: 0.5,
-            weight: 1.0,
-        }
-    }
-}
 
 /// How A* plans.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -130,16 +110,7 @@ impl AstarPlanner {
         cfg: &AstarConfig,
     ) -> Result<Path, NoPath> {
         let g = *grid.geometry();
-        // A NaN would cast to cell 0; non-finite points are off every grid.
-        let off = Cell::new(-1, -1);
-        let cell = |(x, y): (f64, f64)| {
-            if x.is_finite() && y.is_finite() {
-                g.cell_of(x, y)
-            } else {
-                off
-            }
-        };
-        let (s, t) = (cell(start), cell(goal));
+        let (s, t) = (world_cell(grid, start), world_cell(grid, goal));
         let space = cached_passability(&mut self.cache, grid, cfg);
         let found = self.search.search(space, s, t)?;
         let inner = found
@@ -168,14 +139,23 @@ impl AstarPlanner {
         cfg: &AstarConfig,
     ) -> bool {
         let space = cached_passability(&mut self.cache, grid, cfg);
-        self.search
-            .explore_from(space, grid.geometry().cell_of(start.0, start.1))
+        self.search.explore_from(space, world_cell(grid, start))
     }
 
     /// The fixed-point path cost (`passability::STRAIGHT` per straight step) of a cell
     /// reached by the last query, `None` when not reached.
     pub fn reached_cost(&self, index: usize) -> Option<u64> {
         self.search.reached_cost(index)
+    }
+}
+
+/// The cell of a world point; non-finite points (which `as i32` would send to cell 0)
+/// get a cell off every grid.
+fn world_cell(grid: &ObstacleDistanceGrid, (x, y): (f64, f64)) -> Cell {
+    if x.is_finite() && y.is_finite() {
+        grid.geometry().cell_of(x, y)
+    } else {
+        Cell::new(-1, -1)
     }
 }
 
@@ -186,10 +166,7 @@ fn cached_passability<'a>(
     cfg: &AstarConfig,
 ) -> &'a PassabilityGrid {
     let radius = cfg.robot_radius_m.max(0.0);
-    let wall = cfg.wall_cost.map(|w| WallCost {
-        max_distance_m: w.max_distance_m,
-        weight: w.weight,
-    });
+    let wall = cfg.wall_cost;
     let key = (
         grid.stamp(),
         radius.to_bits(),
@@ -219,31 +196,10 @@ pub fn plan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::{GridGeometry, OccupancyGrid};
+    use crate::planning::test_grids::grid_from_rows;
 
-    /// A world grid at 0.05 m from rows written top (highest y) first: `#` occupied,
-    /// `?` unknown, anything else free.
     fn world(rows: &[&str]) -> ObstacleDistanceGrid {
-        let (w, h) = (rows[0].len(), rows.len());
-        let g = GridGeometry {
-            origin_x: -1.0,
-            origin_y: 0.0,
-            width: w,
-            height: h,
-            meters_per_cell: 0.05,
-        };
-        let mut grid = OccupancyGrid::new(g);
-        for (r, row) in rows.iter().enumerate() {
-            for (x, ch) in row.chars().enumerate() {
-                let v = match ch {
-                    '#' => 100,
-                    '?' => 0,
-                    _ => -100,
-                };
-                grid.set(Cell::new(x as i32, (h - 1 - r) as i32), v);
-            }
-        }
-        ObstacleDistanceGrid::new(&grid)
+        ObstacleDistanceGrid::new(&grid_from_rows(rows, (-1.0, 0.0)))
     }
 
     /// A 30x12 room: walls on the border, free inside.

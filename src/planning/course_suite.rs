@@ -16,14 +16,14 @@
 //! benchmark tool, not an algorithm), reported in µs as min/mean/max/median/std
 //! (population) separately for calls that returned a path and calls that did not.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::astar::{AstarConfig, AstarPlanner, NoPathReason};
+use super::astar::{AstarConfig, AstarPlanner};
+use super::course_report::{MapReport, PairOutcome, SuiteReport};
 use super::obstacle_distance::ObstacleDistanceGrid;
 use super::simplify::simplify;
-use crate::mapping::map_file::{MapFileError, format_cpp_double, read_map};
+use crate::mapping::map_file::{MapFileError, read_map};
 use crate::mapping::{Cell, OccupancyGrid};
 
 /// The course's robot radius for judging, metres.
@@ -179,110 +179,6 @@ fn pose_is_safe(grid: &OccupancyGrid, p: (f64, f64)) -> bool {
     })
 }
 
-/// The outcome of one pair.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PairOutcome {
-    /// The pair.
-    pub pair: PosePair,
-    /// More than one pose and the last in the goal's cell.
-    pub found: bool,
-    /// Every pose clear of occupied cells within the judge radius (false when not found).
-    pub valid: bool,
-    /// The course's verdict.
-    pub correct: bool,
-    /// Why the planner gave no path, when it gave none.
-    pub no_path: Option<NoPathReason>,
-    /// Cells expanded (0 without a path).
-    pub expanded: usize,
-    /// Number of simplified waypoints (0 without a path).
-    pub waypoints: usize,
-    /// Duration of each timed call, µs.
-    pub times_us: Vec<f64>,
-}
-
-/// The results of one map.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MapReport {
-    /// The course's test name (`test_empty_grid`, ...).
-    pub name: String,
-    /// Every pair, in file order.
-    pub pairs: Vec<PairOutcome>,
-}
-
-impl MapReport {
-    /// True when every pair is correct.
-    pub fn passed(&self) -> bool {
-        self.pairs.iter().all(|p| p.correct)
-    }
-
-    /// Times of the calls that returned a path (`found == true`), or of those that did not.
-    pub fn times_us(&self, found: bool) -> Vec<f64> {
-        self.pairs
-            .iter()
-            .filter(|p| p.found == found)
-            .flat_map(|p| p.times_us.iter().copied())
-            .collect()
-    }
-}
-
-/// Summary statistics of call times, µs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TimingStats {
-    /// Number of calls.
-    pub count: usize,
-    /// Fastest.
-    pub min: f64,
-    /// Mean.
-    pub mean: f64,
-    /// Slowest.
-    pub max: f64,
-    /// Median (mean of the middle two for an even count).
-    pub median: f64,
-    /// Population standard deviation.
-    pub std: f64,
-}
-
-impl TimingStats {
-    /// The statistics of `times`, `None` when empty.
-    pub fn of(times: &[f64]) -> Option<Self> {
-        if times.is_empty() {
-            return None;
-        }
-        let mut s = times.to_vec();
-        s.sort_by(f64::total_cmp);
-        let n = s.len();
-        let mean = s.iter().sum::<f64>() / n as f64;
-        let var = s.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / n as f64;
-        let median = if n % 2 == 1 {
-            s[n / 2]
-        } else {
-            0.5 * (s[n / 2 - 1] + s[n / 2])
-        };
-        Some(Self {
-            count: n,
-            min: s[0],
-            mean,
-            max: s[n - 1],
-            median,
-            std: var.sqrt(),
-        })
-    }
-}
-
-/// The whole suite's results; `Display` prints them like the course's `astar_test`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SuiteReport {
-    /// One report per map, in suite order.
-    pub maps: Vec<MapReport>,
-}
-
-impl SuiteReport {
-    /// True when every map passed.
-    pub fn passed(&self) -> bool {
-        self.maps.iter().all(MapReport::passed)
-    }
-}
-
 /// How to run the suite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SuiteOptions {
@@ -316,8 +212,7 @@ pub fn run_map(
         .iter()
         .map(|&pair| {
             let mut times_us = Vec::with_capacity(opts.repeats.max(1));
-            let mut result = None;
-            for _ in 0..opts.repeats.max(1) {
+            let mut timed_call = || {
                 let clock = Instant::now();
                 let r = planner
                     .plan(&distances, pair.start, pair.goal, &opts.astar)
@@ -326,9 +221,12 @@ pub fn run_map(
                         (path, w.len())
                     });
                 times_us.push(clock.elapsed().as_secs_f64() * 1e6);
-                result = Some(r);
+                r
+            };
+            let mut result = timed_call();
+            for _ in 1..opts.repeats {
+                result = timed_call();
             }
-            let result = result.expect("at least one call");
             let poses = result
                 .as_ref()
                 .map(|(p, _)| p.waypoints.as_slice())
@@ -383,85 +281,11 @@ pub fn run_suite_with(dir: &Path, opts: &SuiteOptions) -> Result<SuiteReport, Su
     Ok(SuiteReport { maps })
 }
 
-/// A pose as the course prints it: `(x,y,0)`.
-struct CoursePose((f64, f64));
-
-impl fmt::Display for CoursePose {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "({},{},0)",
-            format_cpp_double(self.0.0),
-            format_cpp_double(self.0.1)
-        )
-    }
-}
-
-impl fmt::Display for SuiteReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for m in &self.maps {
-            writeln!(f, "\nSTARTING: {}", m.name)?;
-            for o in &m.pairs {
-                let verdict = match (o.found, o.valid, o.pair.should_exist) {
-                    (true, true, true) => "Correctly found path",
-                    (true, true, false) => "Incorrectly found valid path",
-                    (true, false, _) => "Incorrectly found unsafe path",
-                    (false, _, true) => "Incorrectly found no path",
-                    (false, _, false) => "Correctly found no path",
-                };
-                let (s, g) = (CoursePose(o.pair.start), CoursePose(o.pair.goal));
-                write!(f, "{verdict} between start and goal: {s} -> {g}")?;
-                if o.found && !o.valid && o.pair.should_exist {
-                    write!(f, " Too close to obstacle!")?;
-                }
-                let t = TimingStats::of(&o.times_us).map_or(0.0, |t| t.median);
-                match o.no_path {
-                    Some(r) => writeln!(f, "  [{t:.1} us; {r}]")?,
-                    None => writeln!(
-                        f,
-                        "  [{t:.1} us; {} expanded, {} waypoints]",
-                        o.expanded, o.waypoints
-                    )?,
-                }
-            }
-            writeln!(
-                f,
-                "{} {}",
-                if m.passed() { "PASSED!" } else { "FAILED!" },
-                m.name
-            )?;
-        }
-        for (found, title) in [(true, "successful"), (false, "failed")] {
-            writeln!(f, "\nTiming information for {title} planning attempts:")?;
-            for m in &self.maps {
-                if let Some(t) = TimingStats::of(&m.times_us(found)) {
-                    writeln!(f, "{} :: (us)", m.name)?;
-                    writeln!(
-                        f,
-                        "\tMin :    {:.1}\n\tMean:    {:.1}\n\tMax:     {:.1}",
-                        t.min, t.mean, t.max
-                    )?;
-                    writeln!(f, "\tMedian:  {:.1}\n\tStd dev: {:.1}", t.median, t.std)?;
-                }
-            }
-        }
-        let passed = self.maps.iter().filter(|m| m.passed()).count();
-        let total = self.maps.len();
-        if passed == total {
-            writeln!(f, "\n\nCOMPLETE! All {total} were passed! Good job!")
-        } else {
-            writeln!(
-                f,
-                "\n\nINCOMPLETE: Passed {passed} of {total} tests. Keep debugging and testing!"
-            )
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mapping::GridGeometry;
+    use crate::planning::astar::NoPathReason;
 
     #[test]
     fn poses_parse_and_name_the_bad_record() {
@@ -502,17 +326,6 @@ mod tests {
                 .to_string()
                 .contains("not 0 or 1")
         );
-    }
-
-    #[test]
-    fn timing_stats_are_exact() {
-        let t = TimingStats::of(&[4.0, 1.0, 3.0, 2.0]).unwrap();
-        assert_eq!(
-            (t.count, t.min, t.max, t.mean, t.median),
-            (4, 1.0, 4.0, 2.5, 2.5)
-        );
-        assert_eq!(t.std, 1.25f64.sqrt());
-        assert_eq!(TimingStats::of(&[]), None);
     }
 
     #[test]

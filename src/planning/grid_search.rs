@@ -118,6 +118,7 @@ const MOVES: [(i64, i64); 8] = [
 
 /// Reusable search buffers: flat per-cell arrays, valid where a cell's stamp is the
 /// current `generation`. They grow to the largest grid searched and are never cleared.
+/// Cells are indexed by `u32`, so grids may have up to 2^32 cells.
 #[derive(Debug, Default)]
 pub struct GridSearch {
     g: Vec<u64>,
@@ -394,59 +395,5 @@ mod tests {
         assert_eq!(cost(2), Some(4 * STRAIGHT));
         assert!(!s.explore_from(&space, c(1, 0)));
         assert_eq!(s.reached_cost(0), None);
-    }
-
-    /// Reference: Bellman-Ford relaxation in f64 until nothing changes.
-    fn reference_lengths(space: &PassabilityGrid, from: usize) -> Vec<f64> {
-        let (w, h) = (space.width() as i64, space.height() as i64);
-        let mut d = vec![f64::INFINITY; (w * h) as usize];
-        d[from] = 0.0;
-        let mut changed = true;
-        while changed {
-            changed = false;
-            for i in 0..d.len() {
-                let (x, y) = (i as i64 % w, i as i64 / w);
-                for &(dx, dy) in &MOVES {
-                    let Some(n) = space.index_of(x + dx, y + dy) else {
-                        continue;
-                    };
-                    let corner_ok = dx == 0
-                        || dy == 0
-                        || (space.is_passable_xy(x + dx, y) && space.is_passable_xy(x, y + dy));
-                    if !space.is_passable(i) || !space.is_passable(n) || !corner_ok {
-                        continue;
-                    }
-                    let step = if dx != 0 && dy != 0 {
-                        std::f64::consts::SQRT_2
-                    } else {
-                        1.0
-                    };
-                    if d[i] + step < d[n] - 1e-12 {
-                        d[n] = d[i] + step;
-                        changed = true;
-                    }
-                }
-            }
-        }
-        d
-    }
-
-    #[test]
-    fn lengths_are_optimal_on_a_scattered_mask() {
-        let (w, h) = (23usize, 17usize);
-        let m: Vec<bool> = (0..w * h).map(|i| (i * 7919 + i / 5) % 7 != 0).collect();
-        let space = PassabilityGrid::from_mask(w, h, m);
-        let mut s = GridSearch::new();
-        for from in [0usize, 100, 250] {
-            let want = reference_lengths(&space, from);
-            let start = Cell::new((from % w) as i32, (from / w) as i32);
-            for (to, &len) in want.iter().enumerate() {
-                let goal = Cell::new((to % w) as i32, (to / w) as i32);
-                match s.search(&space, start, goal) {
-                    Ok(p) => assert!((p.length_cells() - len).abs() < 1e-9, "{start:?}->{goal:?}"),
-                    Err(_) => assert!(len.is_infinite() || !space.is_passable(from)),
-                }
-            }
-        }
     }
 }

@@ -1,10 +1,16 @@
 //! Planning: the obstacle distance grid (`Distances` stage), A* over the grid and path
-//! simplification (`Plan` stage).
+//! simplification (`Plan` stage), plus the benchmarks that check them: the course's A*
+//! test suite and the Moving AI optimal-length problems.
 
 pub mod astar;
+pub mod course_report;
 pub mod course_suite;
 pub mod grid_search;
 pub mod movingai;
 pub mod obstacle_distance;
 pub mod passability;
 pub mod simplify;
+
+pub mod plugin;
+#[cfg(test)]
+pub(crate) mod test_grids;

@@ -3,8 +3,8 @@
 //!
 //! Built either from the [`ObstacleDistanceGrid`] (passable = clears the robot radius,
 //! [`clears`]) or from a plain boolean mask (Moving AI benchmark maps), so one search serves
-//! both. Costs are u64 fixed point, one straight step = [`STRAIGHT`]; see `astar.rs` for
-//! why. The optional wall cost adds, on entering a cell at obstacle distance `d`,
+//! both. Costs are u64 fixed point, one straight step = [`STRAIGHT`]; see
+//! `grid_search.rs` for why. The optional wall cost adds, on entering a cell at obstacle distance `d`,
 //! `weight * STRAIGHT * ((m - d) / (m - r))^2` for `r < d < m` (`r` robot radius, `m`
 //! `max_distance_m`), so paths keep to the middle of corridors narrower than `2m`.
 //!
@@ -13,6 +13,8 @@
 //! a row-major flood fill labels them, and start and goal in different components means
 //! no path without searching (the course's impassable `narrow` pair would otherwise
 //! expand ~44,000 cells).
+
+use serde::{Deserialize, Serialize};
 
 use super::obstacle_distance::{ObstacleDistanceGrid, clears};
 
@@ -35,13 +37,25 @@ pub struct PassabilityGrid {
     component: Vec<u32>,
 }
 
-/// How the wall cost falls off from the robot radius to `max_distance_m`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WallCost {
-    /// Distance at which the cost reaches 0, metres.
+/// The wall cost: an extra cost for entering cells near obstacles (see the file header).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WallCostConfig {
+    /// Obstacle distance at which the wall cost falls to zero. Default 0.5 m: corridors
+    /// up to 1 m wide are driven down the middle.
     pub max_distance_m: f64,
-    /// Cost of entering a cell right at the robot radius, in straight steps.
+    /// Extra cost of entering a cell right at the robot radius, in straight steps; it
+    /// falls off quadratically to 0 at `max_distance_m`. Default 1.0; 0 disables it.
     pub weight: f64,
+}
+
+impl Default for WallCostConfig {
+    fn default() -> Self {
+        Self {
+            max_distance_m: 0.5,
+            weight: 1.0,
+        }
+    }
 }
 
 impl PassabilityGrid {
@@ -63,7 +77,7 @@ impl PassabilityGrid {
     pub fn from_distances(
         grid: &ObstacleDistanceGrid,
         radius_m: f64,
-        wall: Option<WallCost>,
+        wall: Option<WallCostConfig>,
     ) -> Self {
         let g = grid.geometry();
         let d = grid.distances_m();
@@ -215,7 +229,7 @@ mod tests {
             grid.set(Cell::new(x, 0), -5);
         }
         let d = ObstacleDistanceGrid::new(&grid);
-        let wall = WallCost {
+        let wall = WallCostConfig {
             max_distance_m: 0.3,
             weight: 2.0,
         };

@@ -22,6 +22,24 @@ fn line_is_clear(grid: &ObstacleDistanceGrid, radius_m: f64, a: Cell, b: Cell) -
     walk_line(a, b, |c| grid.is_traversable(c, radius_m))
 }
 
+/// True when every cell on the lines between consecutive world points of `points`
+/// clears `robot_radius_m` (a planned path the map has not closed since).
+pub fn path_is_clear(
+    grid: &ObstacleDistanceGrid,
+    robot_radius_m: f64,
+    points: &[(f64, f64)],
+) -> bool {
+    let g = grid.geometry();
+    points.windows(2).all(|w| {
+        line_is_clear(
+            grid,
+            robot_radius_m,
+            g.cell_of(w[0].0, w[0].1),
+            g.cell_of(w[1].0, w[1].1),
+        )
+    })
+}
+
 /// The waypoints of `path` after greedy line-of-sight simplification: the start, the
 /// centres of the cells where the path must turn, and the goal. Every cell on the line
 /// between consecutive waypoints' cells clears `robot_radius_m`.
@@ -68,31 +86,13 @@ pub fn simplify(grid: &ObstacleDistanceGrid, robot_radius_m: f64, path: &Path) -
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::{GridGeometry, OccupancyGrid};
     use crate::planning::astar::{AstarConfig, plan};
+    use crate::planning::test_grids::grid_from_rows;
 
     const R: f64 = 0.05;
 
-    /// A grid at 0.05 m from rows written top first: `#` occupied, anything else free.
     fn world(rows: &[&str]) -> ObstacleDistanceGrid {
-        let (w, h) = (rows[0].len(), rows.len());
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: w,
-            height: h,
-            meters_per_cell: 0.05,
-        };
-        let mut grid = OccupancyGrid::new(g);
-        for (r, row) in rows.iter().enumerate() {
-            for (x, ch) in row.chars().enumerate() {
-                grid.set(
-                    Cell::new(x as i32, (h - 1 - r) as i32),
-                    if ch == '#' { 100 } else { -100 },
-                );
-            }
-        }
-        ObstacleDistanceGrid::new(&grid)
+        ObstacleDistanceGrid::new(&grid_from_rows(rows, (0.0, 0.0)))
     }
 
     fn simplified(grid: &ObstacleDistanceGrid, a: Cell, b: Cell) -> (Path, Vec<(f64, f64)>) {

@@ -1,0 +1,161 @@
+//! Adapts planning to the tick: `Distances` keeps the obstacle distance grid in step
+//! with the map; `Plan` plans to the current goal when it is new, and again when the
+//! map changed under the remaining path, and hands the simplified path to the mission.
+
+use bevy_app::{App, Plugin};
+use bevy_ecs::prelude::*;
+
+use super::astar::{AstarPlanner, NoPathReason};
+use super::obstacle_distance::ObstacleDistanceGrid;
+use super::simplify::{path_is_clear, simplify};
+use crate::app::{PoseEstimate, StackSetup};
+use crate::config::StackConfig;
+use crate::control::Waypoint;
+use crate::control::plugin::Mission;
+use crate::mapping::plugin::OccupancyMap;
+use crate::schedule::{RobotSystems, Tick};
+
+/// The obstacle distance grid of the current map.
+#[derive(Resource, Clone, Debug)]
+pub struct ObstacleDistances {
+    /// The grid.
+    pub grid: ObstacleDistanceGrid,
+    /// Map version it was last brought up to date with.
+    pub map_version: u64,
+    /// True when the distances changed this tick.
+    pub changed: bool,
+}
+
+/// Where a plan stands.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PlanStatus {
+    /// No goal.
+    #[default]
+    Idle,
+    /// A goal was set and waits for the next `Plan` stage.
+    Pending,
+    /// A path to the goal is in the mission.
+    Planned,
+    /// The last attempt found no path, for this reason.
+    Failed(NoPathReason),
+}
+
+/// The goal to plan to and the plan made for it. The explorer (or a task) sets the
+/// goal; the `Plan` stage fills in the rest.
+#[derive(Resource, Debug, Default)]
+pub struct PathPlan {
+    /// Goal position and optional final heading.
+    pub goal: Option<Waypoint>,
+    /// The simplified path last planned (start first, goal last).
+    pub path: Vec<(f64, f64)>,
+    /// Where the plan stands.
+    pub status: PlanStatus,
+    /// Plans made so far (first plans and replans).
+    pub plans: u64,
+    planner: AstarPlanner,
+}
+
+impl PathPlan {
+    /// Sets a new goal; it is planned in the next `Plan` stage.
+    pub fn set_goal(&mut self, goal: Waypoint) {
+        self.goal = Some(goal);
+        self.status = PlanStatus::Pending;
+    }
+
+    /// Drops the goal and the path.
+    pub fn clear(&mut self) {
+        self.goal = None;
+        self.path.clear();
+        self.status = PlanStatus::Idle;
+    }
+}
+
+/// Brings the distance grid up to date with the map (recomputing only when some cell
+/// changed between obstacle and free).
+fn update_distances(map: Res<OccupancyMap>, mut distances: ResMut<ObstacleDistances>) {
+    distances.changed = false;
+    if distances.map_version != map.version {
+        distances.map_version = map.version;
+        distances.changed = distances.grid.update(&map.grid);
+    }
+}
+
+/// Plans to the goal when it is new, or when the map changed under the path ahead.
+fn plan_path(
+    estimate: Res<PoseEstimate>,
+    distances: Res<ObstacleDistances>,
+    config: Res<StackConfig>,
+    mut plan: ResMut<PathPlan>,
+    mut mission: ResMut<Mission>,
+) {
+    let Some(goal) = plan.goal else { return };
+    let radius = config.planning.robot_radius_m;
+    let replan = match plan.status {
+        PlanStatus::Pending => true,
+        PlanStatus::Planned if distances.changed => {
+            let ahead = &plan.path[mission.index.saturating_sub(1).min(plan.path.len())..];
+            !path_is_clear(&distances.grid, radius, ahead)
+        }
+        _ => false,
+    };
+    if !replan {
+        return;
+    }
+    let plan = &mut *plan;
+    let start = (estimate.pose_now.x, estimate.pose_now.y);
+    plan.plans += 1;
+    match plan
+        .planner
+        .plan(&distances.grid, start, (goal.x, goal.y), &config.planning)
+    {
+        Ok(path) => {
+            plan.path = simplify(&distances.grid, radius, &path);
+            let n = plan.path.len();
+            // The first point is where the robot stands: drive to the rest.
+            let waypoints = plan.path[1.min(n)..]
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y))| Waypoint {
+                    x,
+                    y,
+                    theta: if i + 2 == n { goal.theta } else { None },
+                })
+                .collect();
+            mission.replace(waypoints);
+            plan.status = PlanStatus::Planned;
+        }
+        Err(e) => {
+            plan.path.clear();
+            mission.replace(Vec::new());
+            plan.status = PlanStatus::Failed(e.reason);
+        }
+    }
+}
+
+/// The planning plugin.
+pub struct PlanningPlugin {
+    distances: ObstacleDistanceGrid,
+}
+
+impl PlanningPlugin {
+    /// Distances for the starting map of `setup`.
+    pub fn new(setup: &StackSetup) -> Self {
+        let grid = crate::mapping::plugin::MappingPlugin::initial_grid(setup);
+        Self {
+            distances: ObstacleDistanceGrid::new(&grid),
+        }
+    }
+}
+
+impl Plugin for PlanningPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(ObstacleDistances {
+            grid: self.distances.clone(),
+            map_version: 0,
+            changed: true,
+        })
+        .init_resource::<PathPlan>()
+        .add_systems(Tick, update_distances.in_set(RobotSystems::Distances))
+        .add_systems(Tick, plan_path.in_set(RobotSystems::Plan));
+    }
+}
