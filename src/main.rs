@@ -53,6 +53,97 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Plans a path on a course .map file and prints it, one `x y` per line (metres),
+    /// start first and goal last; exits 2 when there is none, printing why.
+    Plan {
+        /// The map (course .map format).
+        map: PathBuf,
+        /// Start, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        from: (f64, f64),
+        /// Goal, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        to: (f64, f64),
+        /// Robot radius in metres (cells closer to an obstacle are refused).
+        #[arg(long, default_value_t = 0.1)]
+        radius: f64,
+        /// Shortest path only: no cost for passing close to walls.
+        #[arg(long)]
+        no_wall_cost: bool,
+    },
+    /// Runs the course's A* test suite found in DIR (empty, filled, narrow, wide, convex
+    /// with convex_poses_fixed.txt, maze); exits non-zero unless every map passes.
+    AstarTest {
+        /// The folder of the suite's .map and _poses.txt files.
+        dir: PathBuf,
+        /// Times each query this many times (the timings are per call).
+        #[arg(long, default_value_t = 1)]
+        repeats: usize,
+    },
+}
+
+/// Parses `X,Y`.
+fn parse_point(s: &str) -> Result<(f64, f64), String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("`{s}`: expected X,Y"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
+    Ok((p(x)?, p(y)?))
+}
+
+/// `botlab plan`: exit 0 with the path, 2 with the reason there is none.
+fn plan(
+    map: &std::path::Path,
+    from: (f64, f64),
+    to: (f64, f64),
+    radius: f64,
+    no_wall_cost: bool,
+) -> Result<ExitCode> {
+    use botlab::planning::astar::{AstarConfig, plan};
+    use botlab::planning::obstacle_distance::ObstacleDistanceGrid;
+    use botlab::planning::simplify::simplify;
+    let grid = botlab::mapping::map_file::read_map(map)?;
+    let mut cfg = AstarConfig {
+        robot_radius_m: radius,
+        ..Default::default()
+    };
+    if no_wall_cost {
+        cfg.wall_cost = None;
+    }
+    cfg.validate()
+        .map_err(anyhow::Error::msg)
+        .context("--radius")?;
+    let distances = ObstacleDistanceGrid::new(&grid);
+    match plan(&distances, from, to, &cfg) {
+        Ok(path) => {
+            for (x, y) in simplify(&distances, radius, &path) {
+                println!("{x} {y}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            println!("{e}");
+            Ok(ExitCode::from(2))
+        }
+    }
+}
+
+/// `botlab astar-test`: the course suite, printed like the course's test.
+fn astar_test(dir: &std::path::Path, repeats: usize) -> Result<ExitCode> {
+    use botlab::planning::course_suite::{SuiteOptions, run_suite_with};
+    let report = run_suite_with(
+        dir,
+        &SuiteOptions {
+            repeats: repeats.max(1),
+            ..Default::default()
+        },
+    )?;
+    print!("{report}");
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
 fn set_threads(threads: Option<usize>) -> Result<()> {
@@ -116,7 +207,8 @@ fn main() -> ExitCode {
                 ..Default::default()
             },
             None,
-        ),
+        )
+        .map(|()| ExitCode::SUCCESS),
         Some(Command::Run {
             scenario,
             out,
@@ -135,10 +227,19 @@ fn main() -> ExitCode {
                 progress: !quiet,
             },
             threads,
-        ),
+        )
+        .map(|()| ExitCode::SUCCESS),
+        Some(Command::Plan {
+            map,
+            from,
+            to,
+            radius,
+            no_wall_cost,
+        }) => plan(&map, from, to, radius, no_wall_cost),
+        Some(Command::AstarTest { dir, repeats }) => astar_test(&dir, repeats),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

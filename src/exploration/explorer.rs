@@ -15,8 +15,9 @@ use super::frontier::{
 };
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
-use crate::planning::astar::AstarConfig;
+use crate::planning::astar::{AstarConfig, NoPathReason};
 use crate::planning::obstacle_distance::ObstacleDistanceGrid;
+use crate::planning::plugin::START_SEARCH_M;
 
 /// The explorer's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,6 +33,9 @@ pub struct ExplorationConfig {
     pub home_tolerance_m: f64,
     /// Attempts to plan home before giving up. Default 5.
     pub home_attempts: u32,
+    /// A frontier goal the robot has not come 5 cm closer to for this long is dropped
+    /// (blacklisted), s. Default 30.
+    pub stall_timeout_s: f64,
 }
 
 impl Default for ExplorationConfig {
@@ -42,6 +46,7 @@ impl Default for ExplorationConfig {
             recheck_period_s: 3.0,
             home_tolerance_m: 0.05,
             home_attempts: 5,
+            stall_timeout_s: 30.0,
         }
     }
 }
@@ -82,8 +87,8 @@ pub struct Progress {
     pub pose: Pose2,
     /// True when the last goal was reached (the mission finished).
     pub arrived: bool,
-    /// True when the last plan found no path.
-    pub plan_failed: bool,
+    /// Why the last plan found no path, if it did not.
+    pub plan_failure: Option<NoPathReason>,
 }
 
 /// The explorer.
@@ -103,6 +108,9 @@ pub struct Explorer {
     pub targets_chosen: u32,
     last_check_s: f64,
     home_attempts: u32,
+    /// Closest the robot came to the target, and when.
+    closest_m: f64,
+    approached_s: f64,
 }
 
 impl Explorer {
@@ -132,13 +140,39 @@ impl Explorer {
                 Decision::Continue
             }
             ExplorationState::Exploring => {
-                if progress.plan_failed
-                    && let Some(t) = self.target.take()
-                {
+                // Only the goal's own failures blacklist it; a blocked start is the
+                // robot's problem and is retried from the nearest clear cell.
+                let goal_failed = matches!(
+                    progress.plan_failure,
+                    Some(
+                        NoPathReason::GoalBlocked
+                            | NoPathReason::GoalOffGrid
+                            | NoPathReason::Unreachable
+                    )
+                );
+                if goal_failed && let Some(t) = self.target.take() {
                     self.blacklist.push(t.goal);
                 }
+                // A goal reached has shown all it can: a frontier still there is one the
+                // robot cannot clear from it (shadowed, or beyond the beams), so it is
+                // never chosen again. Likewise a goal not approached for a while.
+                if let Some(t) = self.target {
+                    let d = progress.pose.distance(&Pose2::new(t.goal.0, t.goal.1, 0.0));
+                    if d < self.closest_m - 0.05 {
+                        (self.closest_m, self.approached_s) = (d, progress.time_s);
+                    }
+                    let stalled = progress.time_s - self.approached_s > cfg.stall_timeout_s;
+                    if progress.arrived || stalled {
+                        self.blacklist.push(t.goal);
+                        self.target = None;
+                    }
+                }
                 let due = progress.time_s - self.last_check_s >= cfg.recheck_period_s;
-                if progress.arrived || progress.plan_failed || self.target.is_none() || due {
+                if progress.arrived
+                    || progress.plan_failure.is_some()
+                    || self.target.is_none()
+                    || due
+                {
                     return self.choose(map, distances, progress, astar, cfg);
                 }
                 Decision::Continue
@@ -149,7 +183,7 @@ impl Explorer {
                     self.state = ExplorationState::Completed;
                     return Decision::Stop;
                 }
-                if progress.arrived || progress.plan_failed {
+                if progress.arrived || progress.plan_failure.is_some() {
                     if self.home_attempts >= cfg.home_attempts {
                         self.state = ExplorationState::Failed;
                         return Decision::Stop;
@@ -174,7 +208,11 @@ impl Explorer {
     ) -> Decision {
         self.last_check_s = progress.time_s;
         self.frontiers = find_frontiers(map, cfg.frontier.min_length_m);
-        let robot = (progress.pose.x, progress.pose.y);
+        let mut robot = (progress.pose.x, progress.pose.y);
+        if let Some(c) = distances.nearest_traversable(robot, astar.robot_radius_m, START_SEARCH_M)
+        {
+            robot = distances.geometry().center_of(c);
+        }
         match choose_target(
             distances,
             &self.frontiers,
@@ -187,12 +225,13 @@ impl Explorer {
                 // Keep driving when the choice did not change (no replan, no stop-and-turn).
                 let same = self.target.is_some_and(|old| old.goal == t.goal)
                     && !progress.arrived
-                    && !progress.plan_failed;
+                    && progress.plan_failure.is_none();
                 self.target = Some(t);
                 if same {
                     Decision::Continue
                 } else {
                     self.targets_chosen += 1;
+                    (self.closest_m, self.approached_s) = (f64::INFINITY, progress.time_s);
                     Decision::GoTo(t.goal, None)
                 }
             }
@@ -246,7 +285,7 @@ mod tests {
             time_s: t,
             pose: Pose2::new(0.3, 0.5, 0.0),
             arrived,
-            plan_failed: failed,
+            plan_failure: failed.then_some(NoPathReason::Unreachable),
         }
     }
 

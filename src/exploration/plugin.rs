@@ -44,15 +44,35 @@ fn explore(
         time_s: clock.time_s,
         pose: estimate.pose_now,
         arrived: plan.status == PlanStatus::Planned && mission.status == MissionStatus::Completed,
-        plan_failed: matches!(plan.status, PlanStatus::Failed(_)),
+        plan_failure: match plan.status {
+            PlanStatus::Failed(r) => Some(r),
+            _ => None,
+        },
     };
-    match explorer.step(
+    let before = explorer.state;
+    let d = explorer.step(
         &map.grid,
         &distances.grid,
         &progress,
         &config.planning,
         &config.exploration,
-    ) {
+    );
+    if std::env::var_os("BOTLAB_TRACE").is_some()
+        && (d != Decision::Continue || before != explorer.state)
+    {
+        eprintln!(
+            "t={:.1} {:?}->{:?} {:?} pose=({:.2},{:.2}) plan={:?} frontiers={}",
+            clock.time_s,
+            before,
+            explorer.state,
+            d,
+            progress.pose.x,
+            progress.pose.y,
+            plan.status,
+            explorer.frontiers.len()
+        );
+    }
+    match d {
         Decision::Continue => {}
         Decision::GoTo((x, y), theta) => plan.set_goal(Waypoint { x, y, theta }),
         Decision::Stop => {

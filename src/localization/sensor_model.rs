@@ -43,6 +43,10 @@ pub struct LikelihoodFieldConfig {
     pub max_distance_m: f64,
     /// Cells with log odds above this count as obstacles. Default 0.
     pub occupied_threshold: i8,
+    /// Each beam's log likelihood is multiplied by this (a temperature): neighbouring
+    /// beams of one scan err together, so 1 (independent beams) overstates what a scan
+    /// knows. Default 1.
+    pub beam_weight: f64,
 }
 
 impl Default for LikelihoodFieldConfig {
@@ -53,6 +57,7 @@ impl Default for LikelihoodFieldConfig {
             z_rand: 0.1,
             max_distance_m: 0.5,
             occupied_threshold: 0,
+            beam_weight: 1.0,
         }
     }
 }
@@ -105,6 +110,9 @@ impl SensorModelConfig {
                 }
                 if !(c.max_distance_m > 0.0) {
                     return Err("max_distance_m must be > 0".into());
+                }
+                if !(c.beam_weight > 0.0 && c.beam_weight <= 1.0) {
+                    return Err("beam_weight must be in (0, 1]".into());
                 }
             }
             Self::Report(c) => {
@@ -163,7 +171,7 @@ impl SensorModel {
                 // An obstacle fills its whole cell: measure to the square, not the centre.
                 let f = |d: f64| {
                     let e = (d - 0.5 * res).max(0.0);
-                    (c.z_hit * (-(e * e) / two_s2).exp() + c.z_rand).ln() as f32
+                    (c.beam_weight * (c.z_hit * (-(e * e) / two_s2).exp() + c.z_rand).ln()) as f32
                 };
                 let inv_step = 64.0 / res;
                 let n = (c.max_distance_m * inv_step).ceil() as usize;

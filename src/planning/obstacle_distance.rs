@@ -115,6 +115,38 @@ impl ObstacleDistanceGrid {
         self.distance(c).is_some_and(|d| clears(d, radius_m))
     }
 
+    /// The traversable cell nearest to world point `p` within `max_search_m` (the cell
+    /// of `p` itself when it is traversable), ties broken in row-major order. A robot
+    /// whose own cell became too close to a newly mapped wall plans from here.
+    pub fn nearest_traversable(
+        &self,
+        p: (f64, f64),
+        radius_m: f64,
+        max_search_m: f64,
+    ) -> Option<Cell> {
+        let g = &self.geometry;
+        let c = g.cell_of(p.0, p.1);
+        if self.is_traversable(c, radius_m) {
+            return Some(c);
+        }
+        let r = (max_search_m / g.meters_per_cell).ceil() as i32;
+        let mut best: Option<(f64, Cell)> = None;
+        for y in (c.y - r)..=(c.y + r) {
+            for x in (c.x - r)..=(c.x + r) {
+                let n = Cell::new(x, y);
+                if !self.is_traversable(n, radius_m) {
+                    continue;
+                }
+                let (cx, cy) = g.center_of(n);
+                let d = (cx - p.0).hypot(cy - p.1);
+                if d <= max_search_m && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, n));
+                }
+            }
+        }
+        best.map(|(_, n)| n)
+    }
+
     /// A stamp unique to this recomputation across the process: equal stamps mean equal
     /// distances, so caches keyed on it never serve a stale grid.
     #[inline]
@@ -126,6 +158,35 @@ impl ObstacleDistanceGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nearest_traversable_cell() {
+        // 7 x 3 cells at 0.1 m, all free but an occupied column at x = 0: cells clear
+        // 0.15 m from x = 2 on.
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 7,
+            height: 3,
+            meters_per_cell: 0.1,
+        };
+        let mut m = OccupancyGrid::new(g);
+        m.cells
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = if i % 7 == 0 { 100 } else { -100 });
+        let d = ObstacleDistanceGrid::new(&m);
+        // The grid's edge is no obstacle, so (2, 1) is the nearest clear cell to (0.15, 0.15).
+        assert_eq!(
+            d.nearest_traversable((0.15, 0.15), 0.15, 0.3),
+            Some(Cell::new(2, 1))
+        );
+        assert_eq!(
+            d.nearest_traversable((0.45, 0.15), 0.15, 0.3),
+            Some(Cell::new(4, 1))
+        );
+        assert_eq!(d.nearest_traversable((0.15, 0.15), 0.15, 0.05), None);
+    }
 
     /// The course's distance check: a 25x25 grid at 0.1 m, unknown border ring (index 0 and
     /// 24), occupied ring at 1 and 23, free inside.

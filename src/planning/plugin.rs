@@ -70,6 +70,9 @@ impl PathPlan {
     }
 }
 
+/// How far from the robot a clear start cell is looked for, m.
+pub const START_SEARCH_M: f64 = 0.3;
+
 /// Brings the distance grid up to date with the map (recomputing only when some cell
 /// changed between obstacle and free).
 fn update_distances(map: Res<OccupancyMap>, mut distances: ResMut<ObstacleDistances>) {
@@ -102,7 +105,17 @@ fn plan_path(
         return;
     }
     let plan = &mut *plan;
-    let start = (estimate.pose_now.x, estimate.pose_now.y);
+    let robot = (estimate.pose_now.x, estimate.pose_now.y);
+    // A robot whose cell a newly mapped wall made too tight starts from the nearest
+    // clear cell (and drives there first).
+    let g = *distances.grid.geometry();
+    let start = match distances
+        .grid
+        .nearest_traversable(robot, radius, START_SEARCH_M)
+    {
+        Some(c) if c != g.cell_of(robot.0, robot.1) => g.center_of(c),
+        _ => robot,
+    };
     plan.plans += 1;
     match plan
         .planner
@@ -110,6 +123,9 @@ fn plan_path(
     {
         Ok(path) => {
             plan.path = simplify(&distances.grid, radius, &path);
+            if start != robot {
+                plan.path.insert(0, robot);
+            }
             let n = plan.path.len();
             // The first point is where the robot stands: drive to the rest.
             let waypoints = plan.path[1.min(n)..]
