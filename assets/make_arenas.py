@@ -6,7 +6,10 @@ unknown (0). Run from the crate root: python3 assets/make_arenas.py
 hex_arena.map   the Looper arena: a hexagon like the course's, with three boxes so it is
                 not symmetric.
 dungeon.map     the Dungeon Explorer arena: four rooms, doors and a corridor in a
-                5 m x 4 m box, about the size of the course's exploration arena.
+                5 m x 4 m box, about the size of the course's exploration arena,
+                turned 10 degrees about the start: a real arena's walls do not lie on
+                the map's cell boundaries (walls exactly on them are a degenerate case
+                for a grid likelihood, see README).
 """
 import math
 
@@ -67,6 +70,15 @@ def near_segment(x, y):
     return False
 
 
+TURN = math.radians(10.0)
+
+
+def arena(x, y):
+    """World point to arena coordinates (the arena is turned by TURN about the origin)."""
+    c, s = math.cos(TURN), math.sin(TURN)
+    return c * x + s * y, -s * x + c * y
+
+
 write("assets/dungeon.map",
-      lambda x, y: near_segment(x, y) or in_box(x, y, PILLARS),
-      lambda x, y: X0 < x < X1 and Y0 < y < Y1)
+      lambda x, y: near_segment(*arena(x, y)) or in_box(*arena(x, y), PILLARS),
+      lambda x, y: X0 < arena(x, y)[0] < X1 and Y0 < arena(x, y)[1] < Y1)

@@ -32,7 +32,7 @@ enum Models {
 enum Command {
     /// Runs a scenario in simulation and writes its outputs.
     Run {
-        /// Scenario file (default: the embedded scenarios/looper.ron).
+        /// Scenario file (default: the embedded scenarios/dungeon_explorer.ron).
         scenario: Option<PathBuf>,
         /// Output directory (default out/<scenario name>).
         #[arg(long)]
@@ -193,6 +193,14 @@ fn run(scenario: Option<PathBuf>, opts: RunOptions, threads: Option<usize>) -> R
         m.odometry_error_mean_m,
         m.odometry_error_max_m
     );
+    if let (Some(state), Some(explored), Some(home)) =
+        (m.exploration_state, m.explored_fraction, m.home_error_m)
+    {
+        println!(
+            "exploration: {state:?}, explored {:.1} % of the reachable area, home error {home:.4} m",
+            100.0 * explored
+        );
+    }
     println!("outputs in {}", out.display());
     Ok(())
 }

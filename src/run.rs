@@ -142,7 +142,10 @@ pub fn build_scenario_app(
         config: effective_stack(scenario, opts),
         start: scenario.start,
         seed,
-        prior_map: None,
+        prior_map: scenario
+            .prior_grid()
+            .map_err(anyhow::Error::msg)
+            .context("loading the prior map")?,
     };
     let mut app = build_app(setup, SimPlugin::new(sim), ambiguity);
     app.world_mut()

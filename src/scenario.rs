@@ -25,8 +25,8 @@ pub const EMBEDDED_ASSETS: &[(&str, &str)] =
 
 /// The default scenario (what `botlab run` with no file, and `cargo run`, execute).
 pub const DEFAULT_SCENARIO: (&str, &str) = (
-    "scenarios/looper.ron",
-    include_str!("../scenarios/looper.ron"),
+    "scenarios/dungeon_explorer.ron",
+    include_str!("../scenarios/dungeon_explorer.ron"),
 );
 
 /// Where the true world comes from.
@@ -113,6 +113,11 @@ pub struct Scenario {
     pub duration_s: f64,
     /// Seed of every random stream (simulator and filter).
     pub seed: u64,
+    /// A map to start from (course `.map`, relative to the scenario): the map to
+    /// localize on in `Localization` mode (default there: the true world itself), or a
+    /// saved map for SLAM to continue.
+    #[serde(default)]
+    pub prior_map: Option<String>,
     /// Directory the scenario was read from (paths resolve against it).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -246,13 +251,24 @@ impl Scenario {
         }
     }
 
+    /// The map the stack starts from (see [`Scenario::prior_map`]).
+    pub fn prior_grid(&self) -> Result<Option<OccupancyGrid>, String> {
+        match (&self.prior_map, self.stack.mode) {
+            (Some(rel), _) => self.read_map_asset(rel).map(Some),
+            (None, crate::app::Mode::Localization) => self.world_grid().map(Some),
+            (None, _) => Ok(None),
+        }
+    }
+
+    fn read_map_asset(&self, rel: &str) -> Result<OccupancyGrid, String> {
+        let (name, text) = self.read_asset(rel)?;
+        crate::mapping::map_file::parse_map(&text, &name).map_err(|e| e.to_string())
+    }
+
     /// The true world's grid.
     pub fn world_grid(&self) -> Result<OccupancyGrid, String> {
         match &self.world {
-            WorldSource::MapFile(rel) => {
-                let (name, text) = self.read_asset(rel)?;
-                crate::mapping::map_file::parse_map(&text, &name).map_err(|e| e.to_string())
-            }
+            WorldSource::MapFile(rel) => self.read_map_asset(rel),
             WorldSource::Ascii(a) => a
                 .to_world()
                 .map(|w| w.grid)

@@ -49,30 +49,14 @@ fn explore(
             _ => None,
         },
     };
-    let before = explorer.state;
-    let d = explorer.step(
+    let decision = explorer.step(
         &map.grid,
         &distances.grid,
         &progress,
         &config.planning,
         &config.exploration,
     );
-    if std::env::var_os("BOTLAB_TRACE").is_some()
-        && (d != Decision::Continue || before != explorer.state)
-    {
-        eprintln!(
-            "t={:.1} {:?}->{:?} {:?} pose=({:.2},{:.2}) plan={:?} frontiers={}",
-            clock.time_s,
-            before,
-            explorer.state,
-            d,
-            progress.pose.x,
-            progress.pose.y,
-            plan.status,
-            explorer.frontiers.len()
-        );
-    }
-    match d {
+    match decision {
         Decision::Continue => {}
         Decision::GoTo((x, y), theta) => plan.set_goal(Waypoint { x, y, theta }),
         Decision::Stop => {

@@ -5,7 +5,7 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::grid::{GridGeometry, OccupancyGrid};
-use super::scan_inserter::insert_ray;
+use super::scan_inserter::OncePerScanInserter;
 use crate::app::{CurrentScan, Mode, PoseEstimate, StackSetup};
 use crate::config::StackConfig;
 use crate::schedule::{RobotSystems, Tick};
@@ -26,6 +26,7 @@ fn update_map(
     estimate: Res<PoseEstimate>,
     config: Res<StackConfig>,
     mut map: ResMut<OccupancyMap>,
+    mut inserter: Local<Inserter>,
 ) {
     if config.mode == Mode::Localization || !estimate.fresh {
         return;
@@ -37,13 +38,20 @@ fn update_map(
     let (s, c) = pose.theta.sin_cos();
     let to_world = |x: f64, y: f64| (pose.x + c * x - s * y, pose.y + s * x + c * y);
     let map = &mut *map;
-    for i in 0..points.len() {
-        let from = to_world(points.origin_x[i], points.origin_y[i]);
-        let to = to_world(points.end_x[i], points.end_y[i]);
-        insert_ray(&mut map.grid, from, to, points.hit[i], &config.map.insert);
-    }
+    let rays = (0..points.len()).map(|i| {
+        (
+            to_world(points.origin_x[i], points.origin_y[i]),
+            to_world(points.end_x[i], points.end_y[i]),
+            points.hit[i],
+        )
+    });
+    inserter.0.insert(&mut map.grid, rays, &config.map.insert);
     map.version += 1;
 }
+
+/// Scratch of the scan inserter, kept between ticks.
+#[derive(Default)]
+struct Inserter(OncePerScanInserter);
 
 /// The mapping plugin.
 pub struct MappingPlugin {

@@ -109,6 +109,58 @@ pub fn insert_scan(
     }
 }
 
+/// Inserts a scan's rays so that each cell changes at most once per scan, hits before
+/// misses (Cartographer's `ProbabilityGridRangeDataInserter2D`): a cell one beam ends
+/// in is not also cleared by its neighbour passing at a grazing angle, and cells near
+/// the robot are cleared once per scan rather than once per beam.
+#[derive(Clone, Debug, Default)]
+pub struct OncePerScanInserter {
+    stamp: Vec<u32>,
+    generation: u32,
+}
+
+impl OncePerScanInserter {
+    /// Inserts rays `(from, to, hit)` in world coordinates as one scan.
+    pub fn insert(
+        &mut self,
+        grid: &mut OccupancyGrid,
+        rays: impl Iterator<Item = ((f64, f64), (f64, f64), bool)> + Clone,
+        cfg: &ScanInsertConfig,
+    ) {
+        let g = grid.geometry;
+        if self.stamp.len() != g.len() || self.generation == u32::MAX {
+            self.stamp = vec![0; g.len()];
+            self.generation = 0;
+        }
+        self.generation += 1;
+        let generation = self.generation;
+        let stamp = &mut self.stamp;
+        for (_, to, hit) in rays.clone() {
+            if let Some(i) = g.index(g.cell_of(to.0, to.1))
+                && hit
+                && stamp[i] != generation
+            {
+                grid.cells[i] = add_saturating(grid.cells[i], cfg.hit_log_odds);
+                stamp[i] = generation;
+            }
+        }
+        let miss = -cfg.miss_log_odds;
+        for (from, to, _) in rays {
+            let b = g.cell_of(to.0, to.1);
+            walk_line(g.cell_of(from.0, from.1), b, |c| {
+                if c != b
+                    && let Some(i) = g.index(c)
+                    && stamp[i] != generation
+                {
+                    grid.cells[i] = add_saturating(grid.cells[i], miss);
+                    stamp[i] = generation;
+                }
+                true
+            });
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
