@@ -13,6 +13,24 @@ use crate::localization::{ActionModelConfig, ResamplePolicy, SensorModelConfig};
 use crate::mapping::ScanInsertConfig;
 use crate::planning::astar::AstarConfig;
 
+/// Checks that every named value is finite and > 0; the error names the first that
+/// is not.
+pub fn require_positive(fields: &[(&str, f64)]) -> Result<(), String> {
+    match fields.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(format!("{name} must be finite and > 0 (got {v})")),
+        None => Ok(()),
+    }
+}
+
+/// Checks that every named value is finite and >= 0; the error names the first that
+/// is not.
+pub fn require_non_negative(fields: &[(&str, f64)]) -> Result<(), String> {
+    match fields.iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0)) {
+        Some((name, v)) => Err(format!("{name} must be finite and >= 0 (got {v})")),
+        None => Ok(()),
+    }
+}
+
 /// Size and resolution of the map the stack builds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

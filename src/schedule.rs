@@ -51,24 +51,6 @@ pub enum RobotSystems {
     Record,
 }
 
-impl RobotSystems {
-    /// All stages in execution order.
-    pub const ORDER: [RobotSystems; 12] = [
-        RobotSystems::Sense,
-        RobotSystems::Predict,
-        RobotSystems::Weigh,
-        RobotSystems::Resample,
-        RobotSystems::Estimate,
-        RobotSystems::Map,
-        RobotSystems::Distances,
-        RobotSystems::Plan,
-        RobotSystems::Explore,
-        RobotSystems::Control,
-        RobotSystems::Actuate,
-        RobotSystems::Record,
-    ];
-}
-
 /// Creates the [`Tick`] schedule with the stage order chained, single-threaded
 /// (parallelism lives inside systems, with rayon), ambiguities reported at `ambiguity`.
 pub fn configure_tick(app: &mut App, ambiguity: LogLevel) {

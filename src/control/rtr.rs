@@ -56,7 +56,7 @@ impl Default for RtrConfig {
 impl RtrConfig {
     /// Checks every value is finite and positive; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [
+        crate::config::require_positive(&[
             ("kt", self.kt),
             ("kr", self.kr),
             ("max_linear_mps", self.max_linear_mps),
@@ -68,12 +68,7 @@ impl RtrConfig {
                 "max_drive_heading_error_rad",
                 self.max_drive_heading_error_rad,
             ),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be finite and > 0 (got {v})"));
-            }
-        }
-        Ok(())
+        ])
     }
 }
 

@@ -72,7 +72,7 @@ impl ActionModelConfig {
 
     /// Checks every value is finite and not negative; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        let fields = [
+        crate::config::require_non_negative(&[
             ("rot_std_per_rad", self.rot_std_per_rad),
             ("rot_std_per_m", self.rot_std_per_m),
             ("trans_std_per_m", self.trans_std_per_m),
@@ -80,13 +80,7 @@ impl ActionModelConfig {
             ("min_rot_std_rad", self.min_rot_std_rad),
             ("min_trans_std_m", self.min_trans_std_m),
             ("still_threshold", self.still_threshold),
-        ];
-        for (name, v) in fields {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name} must be finite and >= 0 (got {v})"));
-            }
-        }
-        Ok(())
+        ])
     }
 }
 

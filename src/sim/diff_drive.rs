@@ -74,19 +74,13 @@ pub struct WheelTravel {
 impl RobotConfig {
     /// Checks the values; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        let positive = [
+        crate::config::require_positive(&[
             ("wheel_radius_m", self.wheel_radius_m),
             ("base_radius_m", self.base_radius_m),
             ("robot_radius_m", self.robot_radius_m),
             ("max_linear_mps", self.max_linear_mps),
             ("max_angular_radps", self.max_angular_radps),
-        ];
-        for (name, v) in positive {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("{name} must be a finite number > 0, got {v}"));
-            }
-        }
-        Ok(())
+        ])
     }
 
     /// Top wheel speed, rad/s: the speed that rolls the rim at `max_linear_mps`.
