@@ -13,6 +13,7 @@ pub mod output;
 pub mod planning;
 pub mod replay;
 pub mod run;
+pub mod run_replay;
 pub mod scenario;
 pub mod schedule;
 pub mod sensor;

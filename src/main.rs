@@ -71,6 +71,8 @@ enum Command {
         #[arg(long)]
         no_wall_cost: bool,
     },
+    /// Replays a recorded log through the stack and scores it against TRUE_POSE.
+    Replay(ReplayArgs),
     /// Runs the course's A* test suite found in DIR (empty, filled, narrow, wide, convex
     /// with convex_poses_fixed.txt, maze); exits non-zero unless every map passes.
     AstarTest {
@@ -80,6 +82,133 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         repeats: usize,
     },
+}
+
+/// The stack's mode, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum ModeArg {
+    /// Localize on the map being built, then update it.
+    Slam,
+    /// Localize on `--map`, which is never changed.
+    Localization,
+    /// Build a map from the `--poses` channel.
+    Mapping,
+}
+
+/// `botlab replay`.
+fn replay(args: ReplayArgs) -> Result<ExitCode> {
+    use botlab::replay::stream::{ScanTiming, SensorStream};
+    use botlab::run_replay::{ReplayOptions, replay};
+    set_threads(args.threads)?;
+    let timing = ScanTiming {
+        time_offset_s: args.lidar_offset,
+        spread_period_s: args.scan_period,
+    };
+    let stream = SensorStream::from_lcm(&args.log, &args.poses, &timing)?;
+    for d in &stream.damage {
+        eprintln!("warning: {d}");
+    }
+    let mut stack = match &args.stack {
+        Some(p) => botlab::config::StackConfig::load(p)?,
+        None => botlab::config::StackConfig::default(),
+    };
+    if args.models == Models::Report {
+        stack.filter = botlab::config::FilterConfig {
+            particles: stack.filter.particles,
+            ..botlab::config::FilterConfig::report()
+        };
+    }
+    stack.mode = match args.mode {
+        ModeArg::Slam => botlab::app::Mode::Slam,
+        ModeArg::Localization => botlab::app::Mode::Localization,
+        ModeArg::Mapping => botlab::app::Mode::Mapping,
+    };
+    if let Some(n) = args.particles {
+        stack.filter.particles = n;
+    }
+    stack.validate().map_err(anyhow::Error::msg)?;
+    let map = match &args.map {
+        Some(p) => Some(botlab::mapping::map_file::read_map(p)?),
+        None if args.mode == ModeArg::Localization => {
+            anyhow::bail!("--mode localization needs --map FILE")
+        }
+        None => None,
+    };
+    let stem = args
+        .log
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("replay")
+        .to_string();
+    let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let opts = ReplayOptions {
+        stack,
+        map,
+        seed: args.seed,
+        out_dir: out_dir.clone(),
+        progress: !args.quiet,
+    };
+    let m = replay(&args.log, stream, &opts)?;
+    println!(
+        "{}: {:?}, {} scans in {:.1} s of log, replayed in {:.2} s ({} skipped, {} short)",
+        m.log, m.mode, m.scans, m.sim_time_s, m.wall_time_s, m.scans_skipped, m.short_scans
+    );
+    if let (Some(mean), Some(max), Some(om), Some(ox)) = (
+        m.pose_error_mean_m,
+        m.pose_error_max_m,
+        m.odometry_error_mean_m,
+        m.odometry_error_max_m,
+    ) {
+        println!(
+            "pose error against TRUE_POSE: mean {mean:.4} m, max {max:.4} m; odometry: mean {om:.4} m, max {ox:.4} m"
+        );
+    }
+    println!("outputs in {}", out_dir.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Arguments of `botlab replay`.
+#[derive(clap::Args, Debug)]
+struct ReplayArgs {
+    /// The log (course LCM event log).
+    log: PathBuf,
+    /// Mode.
+    #[arg(long, value_enum, default_value = "slam")]
+    mode: ModeArg,
+    /// A course .map to localize on (localization) or to continue (slam).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Channel of known poses for mapping mode.
+    #[arg(long, default_value = "TRUE_POSE")]
+    poses: String,
+    /// Particle count.
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output directory (default out/<log name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Seconds added to every scan's stamp (the lidar's clock against the odometry's).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    lidar_offset: f64,
+    /// Spread single-stamp scans over this period, s (0: keep the stamps).
+    #[arg(long, default_value_t = 0.0)]
+    scan_period: f64,
+    /// Model set.
+    #[arg(long, value_enum, default_value_t)]
+    models: Models,
+    /// The stack's parameters, a RON file of the `stack:` part of a scenario (the mode
+    /// and particle flags still apply over it).
+    #[arg(long)]
+    stack: Option<PathBuf>,
+    /// Worker threads.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// Parses `X,Y`.
@@ -245,6 +374,7 @@ fn main() -> ExitCode {
             no_wall_cost,
         }) => plan(&map, from, to, radius, no_wall_cost),
         Some(Command::AstarTest { dir, repeats }) => astar_test(&dir, repeats),
+        Some(Command::Replay(args)) => replay(args),
     };
     match result {
         Ok(code) => code,

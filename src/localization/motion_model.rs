@@ -26,11 +26,12 @@ use crate::geometry::{Pose2, wrap_angle};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActionModelConfig {
-    /// Rotation std per radian of rotation (`k_rr`). Default 0.1 (the report: 0.01).
+    /// Rotation std per radian of rotation (`k_rr`). Default 0.3 (the report: 0.01): the
+    /// course log's odometry errs 2-15° per 90° turn, and jumps within a fast turn.
     pub rot_std_per_rad: f64,
     /// Rotation std per metre of translation (`k_rt`), rad/m. Default 0.1 (report: 0).
     pub rot_std_per_m: f64,
-    /// Translation std per metre of translation (`k_tt`). Default 0.1 (report: 0.05).
+    /// Translation std per metre of translation (`k_tt`). Default 0.2 (report: 0.05).
     pub trans_std_per_m: f64,
     /// Translation std per radian of rotation (`k_tr`), m/rad. Default 0.01 (report: 0).
     pub trans_std_per_rad: f64,
@@ -45,9 +46,9 @@ pub struct ActionModelConfig {
 impl Default for ActionModelConfig {
     fn default() -> Self {
         Self {
-            rot_std_per_rad: 0.1,
+            rot_std_per_rad: 0.3,
             rot_std_per_m: 0.1,
-            trans_std_per_m: 0.1,
+            trans_std_per_m: 0.2,
             trans_std_per_rad: 0.01,
             min_rot_std_rad: 0.002,
             min_trans_std_m: 0.001,
@@ -239,6 +240,8 @@ mod tests {
         // Arrange: a straight 1 m drive; with k_tt = 0.1 and k_rt = 0.1 the translation
         // std is 0.1 m and each rotation std 0.1 rad.
         let cfg = ActionModelConfig {
+            rot_std_per_m: 0.1,
+            trans_std_per_m: 0.1,
             min_rot_std_rad: 0.0,
             min_trans_std_m: 0.0,
             ..Default::default()

@@ -47,7 +47,7 @@ pub struct FilterState {
 }
 
 /// How long odometry and known poses are kept, seconds.
-const HISTORY_S: f64 = 5.0;
+const HISTORY_S: f64 = 60.0;
 
 fn append_history(track: &mut Vec<StampedPose>, new: impl IntoIterator<Item = StampedPose>) {
     for p in new {

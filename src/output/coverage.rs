@@ -65,10 +65,52 @@ pub fn explored_fraction(world: &OccupancyGrid, reach: &[bool], map: &OccupancyG
     }
 }
 
+/// The share of `a`'s occupied cells (log odds > 0) that lie within one cell (of `b`'s
+/// grid, 8-neighbourhood) of an occupied cell of `b`, matched by world position: how
+/// much of one map's walls the other has too. 0 when `a` has no occupied cell.
+pub fn occupied_agreement(a: &OccupancyGrid, b: &OccupancyGrid) -> f64 {
+    let (ga, gb) = (a.geometry, b.geometry);
+    let (mut total, mut matched) = (0usize, 0usize);
+    for (i, _) in a.cells.iter().enumerate().filter(|(_, v)| **v > 0) {
+        total += 1;
+        let (x, y) = ga.center_of(ga.cell_at(i));
+        let c = gb.cell_of(x, y);
+        let near = (-1..=1).any(|dy| {
+            (-1..=1).any(|dx| b.get(Cell::new(c.x + dx, c.y + dy)).is_some_and(|v| v > 0))
+        });
+        if near {
+            matched += 1;
+        }
+    }
+    if total == 0 {
+        0.0
+    } else {
+        matched as f64 / total as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mapping::GridGeometry;
+
+    #[test]
+    fn occupied_agreement_counts_walls_within_one_cell() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 6,
+            height: 6,
+            meters_per_cell: 0.1,
+        };
+        let (mut a, mut b) = (OccupancyGrid::new(g), OccupancyGrid::new(g));
+        a.set(Cell::new(1, 1), 10);
+        a.set(Cell::new(4, 4), 10);
+        b.set(Cell::new(2, 2), 10); // diagonal neighbour of (1, 1)
+        assert!((occupied_agreement(&a, &b) - 0.5).abs() < 1e-12);
+        assert!((occupied_agreement(&b, &a) - 1.0).abs() < 1e-12);
+        assert_eq!(occupied_agreement(&OccupancyGrid::new(g), &b), 0.0);
+    }
 
     #[test]
     fn reachable_area_stops_at_walls_and_narrow_gaps() {

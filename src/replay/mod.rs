@@ -3,6 +3,7 @@
 
 pub mod carmen;
 mod carmen_lines;
+pub mod carmen_stream;
 pub mod course_channels;
 pub mod lcm_codec;
 #[cfg(test)]
@@ -12,4 +13,8 @@ pub mod lcm_log;
 pub mod lcm_log_io;
 pub mod lcm_slam_types;
 pub mod lcm_types;
+pub mod plugin;
+pub mod recording;
 pub mod relations;
+pub mod stream;
+pub mod synthetic_odometry;

@@ -1,0 +1,220 @@
+//! A recorded sensor stream, whatever file it came from: scans, odometry, reference
+//! poses and known poses, each sorted by time, ready for the replay source.
+//!
+//! From a course LCM log (`from_lcm`): LIDAR becomes scans in the stack's convention
+//! (robot-frame counter-clockwise angles, `angle = -theta`, so both the RPLidar's
+//! increasing and the Sweep's decreasing `thetas` come out right), ODOMETRY the
+//! odometry, TRUE_POSE the reference, and the `poses` channel (TRUE_POSE by default) the
+//! known poses of mapping mode. Scans with 100 beams or fewer are skipped, as the course
+//! code skips them (beams at or under 0.15 m are dropped later, by the scan
+//! preparation). Messages are matched by their `utime`, never by the logger's time.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::course_channels::CourseMessage;
+use super::lcm_log::ReadMode;
+use super::lcm_log_io::{LogError, LogFile};
+use crate::geometry::StampedPose;
+use crate::sensor::{Odometry, Scan};
+
+/// How a log's scans are timed, for logs whose beams carry one stamp per turn.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScanTiming {
+    /// Added to every scan's time, s: the lidar's stamp may lag or lead the odometry.
+    /// Default 0.
+    pub time_offset_s: f64,
+    /// When the log stamps all beams of a turn at (nearly) one time, spread them over
+    /// this period, in the order measured, the turn ending at the stamp (0: keep the
+    /// stamps). Default 0.
+    pub spread_period_s: f64,
+}
+
+impl Default for ScanTiming {
+    fn default() -> Self {
+        Self {
+            time_offset_s: 0.0,
+            spread_period_s: 0.0,
+        }
+    }
+}
+
+/// A sensor stream, each channel sorted by time (seconds on the recording's clock).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SensorStream {
+    /// Lidar turns.
+    pub scans: Vec<Scan>,
+    /// Odometry samples.
+    pub odometry: Vec<Odometry>,
+    /// Reference poses (motion capture), for scoring.
+    pub truth: Vec<StampedPose>,
+    /// Known poses for mapping mode.
+    pub known: Vec<StampedPose>,
+    /// Events of channels with no course type, or not used, by channel.
+    pub skipped_channels: BTreeMap<String, usize>,
+    /// Scans skipped for having 100 beams or fewer.
+    pub short_scans: usize,
+    /// Damaged regions of the file, one line each (file and byte offset).
+    pub damage: Vec<String>,
+}
+
+/// A stream that could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum StreamError {
+    /// The log could not be read at all.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// A message failed to decode.
+    #[error("{file}: byte offset {offset}: channel {channel}: {message}")]
+    Decode {
+        /// The file.
+        file: String,
+        /// Byte offset of the event.
+        offset: usize,
+        /// Its channel.
+        channel: String,
+        /// What was wrong.
+        message: String,
+    },
+    /// Nothing to replay.
+    #[error("{0}: no LIDAR scans with more than 100 beams and ODOMETRY to replay")]
+    Empty(String),
+}
+
+impl SensorStream {
+    /// Reads a course LCM log. Damage (a truncated or corrupt stretch) is skipped and
+    /// reported in `damage`; every whole event is kept. `poses` names the channel of
+    /// known poses (mapping mode).
+    ///
+    /// # Errors
+    /// The file cannot be read, a message of a known channel does not decode (wrong
+    /// fingerprint or layout), or there is nothing to replay.
+    pub fn from_lcm(path: &Path, poses: &str, timing: &ScanTiming) -> Result<Self, StreamError> {
+        let file = LogFile::open(path)?;
+        let outcome = file.read(ReadMode::Resync);
+        let mut s = Self {
+            damage: file.describe_damage(&outcome),
+            ..Default::default()
+        };
+        for ev in &outcome.events {
+            let msg = match CourseMessage::decode(&ev.channel, ev.data) {
+                None => {
+                    *s.skipped_channels.entry(ev.channel.clone()).or_default() += 1;
+                    continue;
+                }
+                Some(Err(e)) => {
+                    return Err(StreamError::Decode {
+                        file: path.display().to_string(),
+                        offset: ev.offset,
+                        channel: ev.channel.clone(),
+                        message: e.to_string(),
+                    });
+                }
+                Some(Ok(m)) => m,
+            };
+            if ev.channel == poses
+                && let CourseMessage::TruePose(p)
+                | CourseMessage::Odometry(p)
+                | CourseMessage::SlamPose(p) = &msg
+            {
+                s.known.push(p.to_stamped());
+            }
+            match msg {
+                CourseMessage::Lidar(l) if l.rays.len() > 100 => {
+                    s.scans.push(timing.apply(l.to_scan()))
+                }
+                CourseMessage::Lidar(_) => s.short_scans += 1,
+                CourseMessage::Odometry(p) => s.odometry.push(p.to_odometry()),
+                CourseMessage::TruePose(p) => s.truth.push(p.to_stamped()),
+                _ if ev.channel == poses => {}
+                _ => *s.skipped_channels.entry(ev.channel.clone()).or_default() += 1,
+            }
+        }
+        s.sort();
+        if s.scans.is_empty() || s.odometry.is_empty() {
+            return Err(StreamError::Empty(path.display().to_string()));
+        }
+        Ok(s)
+    }
+
+    /// Sorts every channel by time (stable: equal times keep the log's order).
+    pub fn sort(&mut self) {
+        self.scans.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        self.odometry.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        self.truth.sort_by(|a, b| a.t.total_cmp(&b.t));
+        self.known.sort_by(|a, b| a.t.total_cmp(&b.t));
+    }
+
+    /// The earliest time of any scan or odometry sample.
+    pub fn start_time(&self) -> f64 {
+        let s = self.scans.first().map_or(f64::INFINITY, |s| s.time_s);
+        let o = self.odometry.first().map_or(f64::INFINITY, |o| o.time_s);
+        s.min(o)
+    }
+
+    /// The latest time of any scan or odometry sample.
+    pub fn end_time(&self) -> f64 {
+        let s = self.scans.last().map_or(f64::NEG_INFINITY, |s| s.time_s);
+        let o = self.odometry.last().map_or(f64::NEG_INFINITY, |o| o.time_s);
+        s.max(o)
+    }
+}
+
+impl ScanTiming {
+    /// Applies the offset and, when asked and the beams share one stamp, the spread.
+    pub fn apply(&self, mut scan: Scan) -> Scan {
+        scan.time_s += self.time_offset_s;
+        let n = scan.beams.len();
+        // Stamps within 5 ms of each other count as one stamp per turn.
+        let stamped = scan.beams.iter().any(|b| b.dt_s.abs() > 5e-3);
+        if self.spread_period_s > 0.0 && n > 1 && !stamped {
+            // The turn ends at the stamp: beam i was taken (n-1-i)/n of a period before.
+            let p = self.spread_period_s;
+            scan.time_s -= p * (n - 1) as f64 / n as f64;
+            for (i, b) in scan.beams.iter_mut().enumerate() {
+                b.dt_s = (p * i as f64 / n as f64) as f32;
+            }
+        }
+        scan
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensor::Beam;
+
+    #[test]
+    fn timing_offsets_and_spreads_single_stamp_scans() {
+        let beams = (0..4)
+            .map(|i| Beam {
+                range_m: 1.0,
+                angle_rad: i as f32,
+                dt_s: 0.0,
+            })
+            .collect();
+        let scan = Scan {
+            time_s: 10.0,
+            beams,
+        };
+        let t = ScanTiming {
+            time_offset_s: 0.1,
+            spread_period_s: 0.2,
+        };
+        let s = t.apply(scan.clone());
+        // The last beam is at the (offset) stamp, the first 3/4 of a period earlier.
+        assert!((s.time_s - (10.1 - 0.15)).abs() < 1e-12);
+        assert!((s.time_s + s.beams[3].dt_s as f64 - 10.1).abs() < 1e-6);
+        assert_eq!(s.beams[0].dt_s, 0.0);
+        // Without a spread only the offset applies.
+        let s = ScanTiming {
+            time_offset_s: -0.05,
+            spread_period_s: 0.0,
+        }
+        .apply(scan);
+        assert!((s.time_s - 9.95).abs() < 1e-12 && s.beams.iter().all(|b| b.dt_s == 0.0));
+    }
+}
