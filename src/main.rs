@@ -49,6 +49,10 @@ enum Command {
         /// Model set.
         #[arg(long, value_enum, default_value_t)]
         models: Models,
+        /// Also write the run's sensor stream to this RON recording (replay it with
+        /// `botlab replay FILE.ron`).
+        #[arg(long)]
+        record: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -104,13 +108,29 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
         time_offset_s: args.lidar_offset,
         spread_period_s: args.scan_period,
     };
-    let stream = SensorStream::from_lcm(&args.log, &args.poses, &timing)?;
+    let (stream, start, seed, recorded_stack) = if args.log.extension().is_some_and(|e| e == "ron")
+    {
+        let rec = botlab::replay::recording::read_recording(&args.log)?;
+        (
+            rec.to_sensor_stream(),
+            Some(rec.start),
+            args.seed.unwrap_or(rec.seed),
+            rec.stack,
+        )
+    } else {
+        (
+            SensorStream::from_lcm(&args.log, &args.poses, &timing)?,
+            None,
+            args.seed.unwrap_or(1),
+            None,
+        )
+    };
     for d in &stream.damage {
         eprintln!("warning: {d}");
     }
     let mut stack = match &args.stack {
         Some(p) => botlab::config::StackConfig::load(p)?,
-        None => botlab::config::StackConfig::default(),
+        None => recorded_stack.unwrap_or_default(),
     };
     if args.models == Models::Report {
         stack.filter = botlab::config::FilterConfig {
@@ -144,9 +164,10 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     let opts = ReplayOptions {
         stack,
         map,
-        seed: args.seed,
+        seed,
         out_dir: out_dir.clone(),
         progress: !args.quiet,
+        start,
     };
     let m = replay(&args.log, stream, &opts)?;
     println!(
@@ -170,7 +191,7 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
 /// Arguments of `botlab replay`.
 #[derive(clap::Args, Debug)]
 struct ReplayArgs {
-    /// The log (course LCM event log).
+    /// The log: a course LCM event log, or a RON recording (`.ron`) of `botlab run --record`.
     log: PathBuf,
     /// Mode.
     #[arg(long, value_enum, default_value = "slam")]
@@ -184,9 +205,9 @@ struct ReplayArgs {
     /// Particle count.
     #[arg(long)]
     particles: Option<usize>,
-    /// Seed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// Seed (default: the recording's, or 1).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Output directory (default out/<log name>).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -353,6 +374,7 @@ fn main() -> ExitCode {
             particles,
             threads,
             models,
+            record,
             quiet,
         }) => run(
             scenario,
@@ -362,6 +384,7 @@ fn main() -> ExitCode {
                 particles,
                 report_models: models == Models::Report,
                 progress: !quiet,
+                record,
             },
             threads,
         )

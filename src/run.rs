@@ -47,6 +47,8 @@ pub struct RunOptions {
     pub report_models: bool,
     /// Show a progress bar.
     pub progress: bool,
+    /// Write the run's sensor stream (scans, odometry, truth) to this RON recording.
+    pub record: Option<PathBuf>,
 }
 
 /// The figures of a run, written to `metrics.json`.
@@ -216,6 +218,9 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
         b.set_prefix(scenario.name.clone());
         b
     });
+    if opts.record.is_some() {
+        app.world_mut().resource_mut::<RunRecord>().keep_scans = true;
+    }
     let started = Instant::now();
     let ticks = tick_until_done(&mut app, scenario.duration_s, |t| {
         if let Some(b) = &bar
@@ -229,6 +234,25 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
         b.finish_and_clear();
     }
     let metrics = collect_metrics(&app, scenario, opts, ticks, wall);
+    if let Some(path) = &opts.record {
+        let r = app.world().resource::<RunRecord>();
+        let mut rec = crate::replay::recording::Recording::from_streams(
+            scenario.name.clone(),
+            scenario.start,
+            opts.seed.unwrap_or(scenario.seed),
+            r.scans.clone(),
+            r.odometry
+                .iter()
+                .map(|p| crate::sensor::Odometry {
+                    time_s: p.t,
+                    pose: p.pose,
+                })
+                .collect(),
+            r.truth.clone(),
+        );
+        rec.stack = Some(effective_stack(scenario, opts));
+        crate::replay::recording::write_recording(path, &rec)?;
+    }
     write_outputs(&app, &out_dir)
         .with_context(|| format!("writing outputs to {}", out_dir.display()))?;
     std::fs::write(

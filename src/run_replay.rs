@@ -39,6 +39,8 @@ pub struct ReplayOptions {
     pub out_dir: PathBuf,
     /// Show a progress bar.
     pub progress: bool,
+    /// Where the robot starts (default: the first odometry pose).
+    pub start: Option<Pose2>,
 }
 
 /// The figures of a replay, written to `metrics.json`.
@@ -85,7 +87,9 @@ pub struct ReplayMetrics {
 
 /// Builds the replay app: the core plugin set with the replay source.
 pub fn build_replay_app(stream: SensorStream, opts: &ReplayOptions, ambiguity: LogLevel) -> App {
-    let start = stream.odometry.first().map_or(Pose2::default(), |o| o.pose);
+    let start = opts
+        .start
+        .unwrap_or_else(|| stream.odometry.first().map_or(Pose2::default(), |o| o.pose));
     let setup = StackSetup {
         config: opts.stack.clone(),
         start,

@@ -17,6 +17,10 @@ pub struct RunRecord {
     pub odometry: Vec<StampedPose>,
     /// Every reference (truth) pose.
     pub truth: Vec<StampedPose>,
+    /// Every scan, when `keep_scans` (to write the run's sensor stream as a recording).
+    pub scans: Vec<crate::sensor::Scan>,
+    /// Keep the scans (off by default: they are most of a run's data).
+    pub keep_scans: bool,
 }
 
 fn push_sorted(track: &mut Vec<StampedPose>, p: StampedPose) {
@@ -47,6 +51,9 @@ fn record_run(inbox: Res<SensorInbox>, estimate: Res<PoseEstimate>, mut record: 
     }
     for t in &inbox.truth {
         push_sorted(&mut record.truth, *t);
+    }
+    if record.keep_scans {
+        record.scans.extend(inbox.scans.iter().cloned());
     }
 }
 

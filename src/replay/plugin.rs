@@ -51,7 +51,9 @@ fn sense_replay(
     mut inbox: ResMut<SensorInbox>,
 ) {
     let state = &mut *state;
-    let until = state.start_s + clock.time_s;
+    // A microsecond of slack: stepped times summed in floating point may land a hair
+    // past the tick they belong to.
+    let until = state.start_s + clock.time_s + 1e-6;
     let s = &state.stream;
     let [scans, odometry, truth, known] = &mut state.next;
     // A scan is complete when its last beam is: deliver it then, one a tick, so that

@@ -45,6 +45,9 @@ pub struct Recording {
     pub start: Pose2,
     /// The seed the run was made with.
     pub seed: u64,
+    /// The stack configuration of the run, so a replay repeats it (optional).
+    #[serde(default)]
+    pub stack: Option<crate::config::StackConfig>,
     /// The events, `time_s` non-decreasing.
     #[serde(deserialize_with = "ordered_events")]
     pub events: Vec<RecordedEvent>,
@@ -125,6 +128,7 @@ impl Recording {
             name: name.into(),
             start,
             seed,
+            stack: None,
             events,
         }
     }
@@ -195,11 +199,15 @@ pub fn recording_to_string(rec: &Recording) -> Result<String, String> {
     // Writing into a String cannot fail.
     let _ = write!(
         out,
-        "(\n    name: {},\n    start: {},\n    seed: {},\n    events: [\n",
+        "(\n    name: {},\n    start: {},\n    seed: {},\n",
         ron(&rec.name)?,
         ron(&rec.start)?,
         rec.seed
     );
+    if let Some(stack) = &rec.stack {
+        let _ = writeln!(out, "    stack: Some({}),", ron(stack)?);
+    }
+    out.push_str("    events: [\n");
     for e in &rec.events {
         out.push_str("        ");
         out.push_str(&ron(e)?);
@@ -366,6 +374,7 @@ mod tests {
             name: "awk\"ward\n".to_string(),
             start: Pose2::new(1.0 / 3.0, -2.0 / 7.0, std::f64::consts::PI),
             seed: u64::MAX,
+            stack: Some(crate::config::StackConfig::default()),
             events: vec![
                 RecordedEvent::Odometry(Odometry { time_s: 0.1, pose }),
                 RecordedEvent::Scan(Scan {
@@ -438,7 +447,13 @@ mod tests {
             s.odometry.clone(),
             s.truth.clone(),
         );
-        assert_eq!(merged, rec);
+        assert_eq!(
+            Recording {
+                stack: rec.stack.clone(),
+                ..merged
+            },
+            rec
+        );
     }
 
     #[test]
