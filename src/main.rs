@@ -75,8 +75,19 @@ enum Command {
         #[arg(long)]
         no_wall_cost: bool,
     },
-    /// Replays a recorded log through the stack and scores it against TRUE_POSE.
+    /// Replays a recorded log (course LCM, CARMEN, or a RON recording) through the stack
+    /// and scores it against its reference poses.
     Replay(ReplayArgs),
+    /// Scores a TUM trajectory with the Kümmerle et al. relations metric.
+    Relations {
+        /// The trajectory (TUM rows).
+        trajectory: PathBuf,
+        /// The relations file (`t1 t2 dx dy dz droll dpitch dyaw`).
+        relations: PathBuf,
+        /// Seconds added to the trajectory's times to match the relations'.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        time_offset: f64,
+    },
     /// Runs the course's A* test suite found in DIR (empty, filled, narrow, wide, convex
     /// with convex_poses_fixed.txt, maze); exits non-zero unless every map passes.
     AstarTest {
@@ -108,22 +119,29 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
         time_offset_s: args.lidar_offset,
         spread_period_s: args.scan_period,
     };
-    let (stream, start, seed, recorded_stack) = if args.log.extension().is_some_and(|e| e == "ron")
-    {
-        let rec = botlab::replay::recording::read_recording(&args.log)?;
-        (
-            rec.to_sensor_stream(),
-            Some(rec.start),
-            args.seed.unwrap_or(rec.seed),
-            rec.stack,
-        )
-    } else {
-        (
+    let seed = args.seed.unwrap_or(1);
+    let (stream, start, seed, recorded_stack) = match log_format(&args.log)? {
+        LogFormat::Recording => {
+            let rec = botlab::replay::recording::read_recording(&args.log)?;
+            (
+                rec.to_sensor_stream(),
+                Some(rec.start),
+                args.seed.unwrap_or(rec.seed),
+                rec.stack,
+            )
+        }
+        LogFormat::Lcm => (
             SensorStream::from_lcm(&args.log, &args.poses, &timing)?,
             None,
-            args.seed.unwrap_or(1),
+            seed,
             None,
-        )
+        ),
+        LogFormat::Carmen => (
+            carmen_stream(&args.log, args.synthetic_odometry)?,
+            None,
+            seed,
+            None,
+        ),
     };
     for d in &stream.damage {
         eprintln!("warning: {d}");
@@ -188,6 +206,67 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The kinds of log `botlab replay` reads.
+enum LogFormat {
+    /// A course LCM event log (starts with the LCM sync word).
+    Lcm,
+    /// A RON recording of `botlab run --record` (`.ron`).
+    Recording,
+    /// A CARMEN text log.
+    Carmen,
+}
+
+/// Tells the format by the extension (`.ron`) or the first bytes (LCM's sync word).
+fn log_format(path: &std::path::Path) -> Result<LogFormat> {
+    use std::io::Read;
+    if path.extension().is_some_and(|e| e == "ron") {
+        return Ok(LogFormat::Recording);
+    }
+    let mut head = [0u8; 4];
+    let mut f = std::fs::File::open(path).with_context(|| format!("{}", path.display()))?;
+    let n = f
+        .read(&mut head)
+        .with_context(|| format!("{}", path.display()))?;
+    Ok(if n == 4 && head == botlab::replay::lcm_log::SYNC_BYTES {
+        LogFormat::Lcm
+    } else {
+        LogFormat::Carmen
+    })
+}
+
+/// A CARMEN log as a stream: its laser poses are the reference; the odometry is its
+/// ODOM lines, or, with `synthetic`, the laser poses plus seeded drift.
+fn carmen_stream(
+    path: &std::path::Path,
+    synthetic: Option<u64>,
+) -> Result<botlab::replay::stream::SensorStream> {
+    use botlab::replay::carmen_stream::{carmen_stream, sorted_laser_poses};
+    use botlab::replay::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};
+    let log = botlab::replay::carmen::read_carmen(path)?;
+    let odometry = synthetic.map(|seed| {
+        synthesize_odometry(
+            &sorted_laser_poses(&log),
+            &SyntheticOdometryConfig::default(),
+            seed,
+        )
+    });
+    Ok(carmen_stream(&log, odometry.as_deref()).into_sensor_stream())
+}
+
+/// `botlab relations`: the Kümmerle et al. metric of a TUM trajectory.
+fn relations(
+    trajectory: &std::path::Path,
+    relations: &std::path::Path,
+    time_offset: f64,
+) -> Result<ExitCode> {
+    use botlab::replay::relations::{MATCH_TOLERANCE_S, read_relations, score_relations};
+    let track = botlab::output::tum::read_tum(trajectory).map_err(anyhow::Error::msg)?;
+    let rel = read_relations(relations)?;
+    let score = score_relations(&rel, &track, time_offset, MATCH_TOLERANCE_S);
+    println!("{}: {score}", trajectory.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Arguments of `botlab replay`.
 #[derive(clap::Args, Debug)]
 struct ReplayArgs {
@@ -214,6 +293,10 @@ struct ReplayArgs {
     /// Seconds added to every scan's stamp (the lidar's clock against the odometry's).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     lidar_offset: f64,
+    /// CARMEN logs: replace the odometry by the laser poses plus seeded drift (5 % of
+    /// translation, 5 % of rotation, 2 deg per metre), for logs whose poses are corrected.
+    #[arg(long)]
+    synthetic_odometry: Option<u64>,
     /// Spread single-stamp scans over this period, s (0: keep the stamps).
     #[arg(long, default_value_t = 0.0)]
     scan_period: f64,
@@ -398,6 +481,11 @@ fn main() -> ExitCode {
         }) => plan(&map, from, to, radius, no_wall_cost),
         Some(Command::AstarTest { dir, repeats }) => astar_test(&dir, repeats),
         Some(Command::Replay(args)) => replay(args),
+        Some(Command::Relations {
+            trajectory,
+            relations: rel,
+            time_offset,
+        }) => relations(&trajectory, &rel, time_offset),
     };
     match result {
         Ok(code) => code,

@@ -40,6 +40,7 @@ fn explore(
     let Some(explorer) = exploration.0.as_mut() else {
         return;
     };
+    plan.distances_wanted = true;
     let progress = Progress {
         time_s: clock.time_s,
         pose: estimate.pose_now,

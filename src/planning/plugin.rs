@@ -52,6 +52,9 @@ pub struct PathPlan {
     pub status: PlanStatus,
     /// Plans made so far (first plans and replans).
     pub plans: u64,
+    /// Keep the distance grid up to date even without a goal (the explorer needs it to
+    /// choose goals); set by whoever needs it.
+    pub distances_wanted: bool,
     planner: AstarPlanner,
 }
 
@@ -75,9 +78,15 @@ pub const START_SEARCH_M: f64 = 0.3;
 
 /// Brings the distance grid up to date with the map (recomputing only when some cell
 /// changed between obstacle and free).
-fn update_distances(map: Res<OccupancyMap>, mut distances: ResMut<ObstacleDistances>) {
+fn update_distances(
+    map: Res<OccupancyMap>,
+    plan: Res<PathPlan>,
+    mut distances: ResMut<ObstacleDistances>,
+) {
     distances.changed = false;
-    if distances.map_version != map.version {
+    // Nobody plans (a replay, a plain localization run): the transform would be wasted.
+    let wanted = plan.goal.is_some() || plan.distances_wanted;
+    if wanted && distances.map_version != map.version {
         distances.map_version = map.version;
         distances.changed = distances.grid.update(&map.grid);
     }
