@@ -29,6 +29,7 @@ fn drive_square_slam_beats_dead_reckoning() {
         seed: 1,
         out_dir: out.clone(),
         progress: false,
+        start: None,
     };
     // Act.
     let m = replay(&log, stream, &opts).expect("replay");

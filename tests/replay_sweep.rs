@@ -46,6 +46,7 @@ fn run(mode: Mode, name: &str) -> (f64, std::path::PathBuf) {
             seed: 1,
             out_dir: out.clone(),
             progress: false,
+            start: None,
         },
     )
     .unwrap();
