@@ -143,6 +143,13 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
             None,
         ),
     };
+    let mut stream = stream;
+    if args.reference_offset != 0.0 {
+        stream
+            .truth
+            .iter_mut()
+            .for_each(|p| p.t += args.reference_offset);
+    }
     for d in &stream.damage {
         eprintln!("warning: {d}");
     }
@@ -293,6 +300,10 @@ struct ReplayArgs {
     /// Seconds added to every scan's stamp (the lidar's clock against the odometry's).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     lidar_offset: f64,
+    /// Seconds added to the reference poses' (TRUE_POSE) stamps before scoring: the
+    /// motion capture's latency against the odometry's clock.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    reference_offset: f64,
     /// CARMEN logs: replace the odometry by the laser poses plus seeded drift (5 % of
     /// translation, 5 % of rotation, 2 deg per metre), for logs whose poses are corrected.
     #[arg(long)]

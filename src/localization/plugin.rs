@@ -263,19 +263,12 @@ impl Plugin for LocalizationPlugin {
             })
             .add_systems(
                 crate::schedule::Tick,
-                predict_particles.in_set(RobotSystems::Predict),
-            )
-            .add_systems(
-                crate::schedule::Tick,
-                weigh_particles.in_set(RobotSystems::Weigh),
-            )
-            .add_systems(
-                crate::schedule::Tick,
-                resample_particles.in_set(RobotSystems::Resample),
-            )
-            .add_systems(
-                crate::schedule::Tick,
-                estimate_pose.in_set(RobotSystems::Estimate),
+                (
+                    predict_particles.in_set(RobotSystems::Predict),
+                    weigh_particles.in_set(RobotSystems::Weigh),
+                    resample_particles.in_set(RobotSystems::Resample),
+                    estimate_pose.in_set(RobotSystems::Estimate),
+                ),
             );
     }
 }
