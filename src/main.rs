@@ -78,6 +78,21 @@ enum Command {
     /// Replays a recorded log (course LCM, CARMEN, or a RON recording) through the stack
     /// and scores it against its reference poses.
     Replay(ReplayArgs),
+    /// Benchmarks: `particles` sweeps the particle count of one SLAM step on the
+    /// drive-square log and prints the most that run at 10 Hz.
+    Bench {
+        /// What to benchmark (`particles`).
+        what: BenchKind,
+        /// The workload log.
+        #[arg(
+            long,
+            default_value = "../shared/data/botlab/logs/drive_square_10mx10m_5cm.log"
+        )]
+        log: PathBuf,
+        /// A short run (under a minute).
+        #[arg(long)]
+        quick: bool,
+    },
     /// Scores a TUM trajectory with the Kümmerle et al. relations metric.
     Relations {
         /// The trajectory (TUM rows).
@@ -97,6 +112,13 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         repeats: usize,
     },
+}
+
+/// Benchmarks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum BenchKind {
+    /// Particles at 10 Hz.
+    Particles,
 }
 
 /// The stack's mode, on the command line.
@@ -492,6 +514,11 @@ fn main() -> ExitCode {
         }) => plan(&map, from, to, radius, no_wall_cost),
         Some(Command::AstarTest { dir, repeats }) => astar_test(&dir, repeats),
         Some(Command::Replay(args)) => replay(args),
+        Some(Command::Bench {
+            what: BenchKind::Particles,
+            log,
+            quick,
+        }) => botlab::bench::bench_particles(&log, quick).map(|()| ExitCode::SUCCESS),
         Some(Command::Relations {
             trajectory,
             relations: rel,

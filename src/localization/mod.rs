@@ -4,6 +4,7 @@
 pub mod motion_model;
 pub mod particles;
 pub mod plugin;
+pub mod report_baseline;
 pub mod resample;
 pub mod rng;
 pub mod scan_points;

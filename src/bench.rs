@@ -1,0 +1,338 @@
+//! `botlab bench particles`: how many particles one 10 Hz step affords, on a fixed real
+//! workload (the course's drive-square log; a simulated run when the log is absent).
+//!
+//! A step is everything a tick does with a scan in SLAM mode: action model, likelihood,
+//! resampling, estimate and map update (the production path is the stack itself, timed
+//! tick by tick). The faithful baseline is the report's Algorithm 2, single-threaded
+//! (`localization::report_baseline`). For each count the median step time is kept; a
+//! least-squares line `t = a + b N` (the report's Table V style) gives the count at
+//! 100 ms. Wall-clock timing is right here: this is a benchmark, not an algorithm.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use bevy_ecs::schedule::LogLevel;
+
+use crate::app::{CurrentScan, step};
+use crate::config::{FilterConfig, StackConfig};
+use crate::geometry::{Pose2, StampedPose, interpolate_track};
+use crate::localization::report_baseline::BaselineFilter;
+use crate::localization::scan_points::ScanPoints;
+use crate::mapping::plugin::OccupancyMap;
+use crate::replay::stream::{ScanTiming, SensorStream};
+use crate::run_replay::{ReplayOptions, build_replay_app};
+
+/// Scans run before timing, so the map exists.
+const WARM_UP_SCANS: usize = 20;
+
+/// One measured count.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Particles.
+    pub particles: usize,
+    /// Median step time, ms.
+    pub median_ms: f64,
+}
+
+/// A sweep of one path.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// What was measured.
+    pub name: String,
+    /// The samples.
+    pub samples: Vec<Sample>,
+    /// Beams per scan (mean).
+    pub beams: f64,
+    /// Threads used.
+    pub threads: usize,
+}
+
+impl Sweep {
+    /// Least-squares `t = a + b N` in ms.
+    pub fn fit(&self) -> (f64, f64) {
+        let n = self.samples.len() as f64;
+        let (sx, sy) = self.samples.iter().fold((0.0, 0.0), |(a, b), s| {
+            (a + s.particles as f64, b + s.median_ms)
+        });
+        let (mx, my) = (sx / n, sy / n);
+        let (mut sxx, mut sxy) = (0.0, 0.0);
+        for s in &self.samples {
+            let dx = s.particles as f64 - mx;
+            sxx += dx * dx;
+            sxy += dx * (s.median_ms - my);
+        }
+        let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        (my - b * mx, b)
+    }
+
+    /// The count whose step takes 100 ms by the fit.
+    pub fn at_10hz(&self) -> usize {
+        let (a, b) = self.fit();
+        if b > 0.0 {
+            ((100.0 - a) / b).max(0.0) as usize
+        } else {
+            0
+        }
+    }
+
+    /// The largest measured count under 100 ms.
+    pub fn largest_measured_under_100ms(&self) -> Option<usize> {
+        self.samples
+            .iter()
+            .filter(|s| s.median_ms < 100.0)
+            .map(|s| s.particles)
+            .max()
+    }
+
+    /// Rays (beams × particles) per second per thread at the largest count.
+    pub fn rays_per_s_per_core(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| {
+            s.particles as f64 * self.beams / (s.median_ms / 1000.0) / self.threads as f64
+        })
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Median step time of the production path with `filter` and `n` particles over `scans`
+/// timed scans.
+fn time_production(
+    stream: &SensorStream,
+    filter: FilterConfig,
+    n: usize,
+    scans: usize,
+) -> (f64, f64) {
+    let mut stack = StackConfig {
+        filter: FilterConfig {
+            particles: n,
+            ..filter
+        },
+        ..Default::default()
+    };
+    stack.filter.particles = n;
+    let opts = ReplayOptions {
+        stack,
+        map: None,
+        seed: 1,
+        out_dir: Default::default(),
+        progress: false,
+        start: None,
+    };
+    let mut app = build_replay_app(stream.clone(), &opts, LogLevel::Ignore);
+    let (mut seen, mut times, mut beams) = (0, Vec::new(), 0usize);
+    while seen < WARM_UP_SCANS + scans {
+        let t = Instant::now();
+        step(&mut app);
+        let dt = t.elapsed().as_secs_f64() * 1000.0;
+        if let Some(p) = &app.world().resource::<CurrentScan>().points {
+            seen += 1;
+            if seen > WARM_UP_SCANS {
+                times.push(dt);
+                beams += p.len();
+            }
+        }
+        if app.world().resource::<crate::app::SensorInbox>().finished {
+            break;
+        }
+    }
+    (median(times), beams as f64 / scans.max(1) as f64)
+}
+
+/// Median step time of the report's baseline with `n` particles over `scans` scans of
+/// the stream, on the map the production path built in its warm-up.
+fn time_baseline(
+    stream: &SensorStream,
+    map: &crate::mapping::OccupancyGrid,
+    n: usize,
+    scans: usize,
+) -> f64 {
+    let odom: Vec<StampedPose> = stream
+        .odometry
+        .iter()
+        .map(|o| StampedPose {
+            t: o.time_s,
+            pose: o.pose,
+        })
+        .collect();
+    let at = |t: f64| interpolate_track(&odom, t).unwrap_or_default();
+    let start = at(stream.scans[WARM_UP_SCANS].time_s);
+    let mut f = BaselineFilter::new(n, start);
+    let mut rng = crate::localization::rng::stream(1, 0, 9, 0);
+    let mut times = Vec::new();
+    let mut prev = start;
+    for scan in stream.scans.iter().skip(WARM_UP_SCANS).take(scans) {
+        let now = at(scan.time_s);
+        let pts = ScanPoints::new(scan, 0.15, 5.0, 1, |_| Pose2::default());
+        let t = Instant::now();
+        f.step(&prev, &now, &pts, map, 5.0, &mut rng);
+        times.push(t.elapsed().as_secs_f64() * 1000.0);
+        prev = now;
+    }
+    median(times)
+}
+
+/// Peak resident memory of the process, MiB (Linux `VmHWM`; `None` elsewhere).
+pub fn peak_memory_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: f64 = s
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))?
+        .split_whitespace()
+        .nth(1)?
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+/// Doubles the count from `first` until a step takes over 150 ms or `cap` is reached.
+fn sweep(
+    name: &str,
+    first: usize,
+    cap: usize,
+    threads: usize,
+    mut time: impl FnMut(usize) -> (f64, f64),
+) -> Sweep {
+    let mut s = Sweep {
+        name: name.to_string(),
+        samples: Vec::new(),
+        beams: 0.0,
+        threads,
+    };
+    let mut n = first;
+    while n <= cap {
+        let (ms, beams) = time(n);
+        s.beams = beams;
+        s.samples.push(Sample {
+            particles: n,
+            median_ms: ms,
+        });
+        eprintln!("  {name}: {n} particles: median {ms:.2} ms");
+        if ms > 150.0 {
+            break;
+        }
+        n *= 2;
+    }
+    s
+}
+
+/// The workload: the drive-square log when present, else a simulated smoke run.
+pub fn workload(log: &Path) -> Result<(SensorStream, String)> {
+    if log.exists() {
+        let stream = SensorStream::from_lcm(
+            log,
+            "TRUE_POSE",
+            &ScanTiming {
+                time_offset_s: 0.1,
+                spread_period_s: 0.0,
+            },
+        )?;
+        return Ok((stream, format!("real: {}", log.display())));
+    }
+    let rec = std::env::temp_dir().join(format!("botlab_bench_{}.ron", std::process::id()));
+    let scenario = crate::scenario::Scenario::parse(
+        include_str!("../scenarios/smoke.ron"),
+        "scenarios/smoke.ron",
+        std::path::PathBuf::from("scenarios"),
+    )?;
+    let opts = crate::run::RunOptions {
+        out_dir: Some(std::env::temp_dir().join("botlab_bench_out")),
+        record: Some(rec.clone()),
+        ..Default::default()
+    };
+    crate::run::run_scenario(&scenario, &opts)?;
+    let stream = crate::replay::recording::read_recording(&rec)?.to_sensor_stream();
+    let _ = std::fs::remove_file(&rec);
+    Ok((
+        stream,
+        format!("SIMULATED (the log is missing at {})", log.display()),
+    ))
+}
+
+/// Runs the benchmark and prints its figures.
+pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
+    let (stream, what) = workload(log)?;
+    let threads = rayon::current_num_threads();
+    let scans = if quick { 8 } else { 25 };
+    println!(
+        "workload: {what}; {} scans timed per count after {WARM_UP_SCANS} warm-up scans; {threads} threads",
+        scans
+    );
+    let cap = if quick { 64_000 } else { 512_000 };
+    let prod = sweep(
+        "production",
+        if quick { 4_000 } else { 1_000 },
+        cap,
+        threads,
+        |n| time_production(&stream, FilterConfig::default(), n, scans),
+    );
+    let report_prod = sweep(
+        "report model, production path",
+        if quick { 1_000 } else { 500 },
+        cap,
+        threads,
+        |n| time_production(&stream, FilterConfig::report(), n, scans),
+    );
+    // The baseline's map: what the production path built by the end of the warm-up.
+    let opts = ReplayOptions {
+        stack: StackConfig::default(),
+        map: None,
+        seed: 1,
+        out_dir: Default::default(),
+        progress: false,
+        start: None,
+    };
+    let mut app = build_replay_app(stream.clone(), &opts, LogLevel::Ignore);
+    let mut seen = 0;
+    while seen < WARM_UP_SCANS {
+        step(&mut app);
+        seen += usize::from(app.world().resource::<CurrentScan>().points.is_some());
+    }
+    let map = app.world().resource::<OccupancyMap>().grid.clone();
+    let base = sweep("baseline", if quick { 100 } else { 50 }, cap, 1, |n| {
+        (time_baseline(&stream, &map, n, scans), prod.beams)
+    });
+    println!();
+    for s in [&base, &report_prod, &prod] {
+        let (a, b) = s.fit();
+        let label = match s.name.as_str() {
+            "baseline" => "baseline (report Algorithm 2, 0.025 m ray steps, 1 thread)",
+            "production" => "production (likelihood field)",
+            _ => "report ray-cast model on the production path",
+        };
+        println!("{label}:");
+        for x in &s.samples {
+            println!("    {:>8} particles: {:>9.2} ms", x.particles, x.median_ms);
+        }
+        println!(
+            "    fit t = {a:.3} ms + {:.3} us x N; largest measured under 100 ms: {}; {:.2} M rays/s per core",
+            b * 1000.0,
+            s.largest_measured_under_100ms()
+                .map_or("none".into(), |n| n.to_string()),
+            s.rays_per_s_per_core() / 1e6
+        );
+    }
+    println!();
+    println!("baseline ... {} particles at 10 Hz", base.at_10hz());
+    println!(
+        "report model, production path ... {} particles at 10 Hz",
+        report_prod.at_10hz()
+    );
+    println!("production ... {} particles at 10 Hz", prod.at_10hz());
+    println!(
+        "ratio production / baseline: {:.1}; report model on the production path / baseline: {:.1}",
+        prod.at_10hz() as f64 / base.at_10hz().max(1) as f64,
+        report_prod.at_10hz() as f64 / base.at_10hz().max(1) as f64
+    );
+    if let Some(m) = peak_memory_mib() {
+        println!("peak memory: {m:.0} MiB");
+    }
+    Ok(())
+}
