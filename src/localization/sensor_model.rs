@@ -200,6 +200,33 @@ impl SensorModel {
 
     /// Log likelihood of the scan from one pose.
     pub fn log_likelihood(&self, x: f64, y: f64, theta: f64, scan: &ScanPoints) -> f64 {
+        self.log_likelihood_with(x, y, theta, scan, &self.field_beams(scan))
+    }
+
+    /// The hit beams' endpoints in cell units (`end / meters_per_cell`), once per scan:
+    /// the per-particle work is then a rotation in f32 and four table reads per beam.
+    pub fn field_beams(&self, scan: &ScanPoints) -> Vec<[f32; 2]> {
+        match self {
+            Self::LikelihoodField { geometry: g, .. } => {
+                let inv = 1.0 / g.meters_per_cell;
+                (0..scan.len())
+                    .filter(|&i| scan.hit[i])
+                    .map(|i| [(scan.end_x[i] * inv) as f32, (scan.end_y[i] * inv) as f32])
+                    .collect()
+            }
+            Self::Report { .. } => Vec::new(),
+        }
+    }
+
+    /// [`Self::log_likelihood`] with the scan's [`Self::field_beams`] already made.
+    pub fn log_likelihood_with(
+        &self,
+        x: f64,
+        y: f64,
+        theta: f64,
+        scan: &ScanPoints,
+        beams: &[[f32; 2]],
+    ) -> f64 {
         let (s, c) = theta.sin_cos();
         match self {
             Self::LikelihoodField {
@@ -211,24 +238,23 @@ impl SensorModel {
             } => {
                 let inv = 1.0 / g.meters_per_cell;
                 // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
-                let (umax, vmax) = (g.width as f64 - 1.0, g.height as f64 - 1.0);
+                let u0 = ((x - g.origin_x) * inv - 0.5) as f32;
+                let v0 = ((y - g.origin_y) * inv - 0.5) as f32;
+                let (c, s) = (c as f32, s as f32);
+                let (umax, vmax) = (g.width as f32 - 1.0, g.height as f32 - 1.0);
                 let w = g.width;
                 let last = table.len() - 1;
-                let mut sum = 0.0f64;
-                for i in 0..scan.len() {
-                    if !scan.hit[i] {
-                        continue;
-                    }
-                    let (ex, ey) = (scan.end_x[i], scan.end_y[i]);
-                    let u = (x + c * ex - s * ey - g.origin_x) * inv - 0.5;
-                    let v = (y + s * ex + c * ey - g.origin_y) * inv - 0.5;
+                let mut sum = 0.0f32;
+                for &[ex, ey] in beams {
+                    let u = u0 + c * ex - s * ey;
+                    let v = v0 + s * ex + c * ey;
                     // The distance, bilinear between the four nearest cell centres: a
                     // nearest-cell look-up is flat across a cell, and the filter's mean
                     // then settles anywhere on that plateau. Both are >= 0 here, where
                     // truncation equals floor (no libm call).
                     let value = if u >= 0.0 && v >= 0.0 && u < umax && v < vmax {
                         let (i0, j0) = (u as usize, v as usize);
-                        let (tx, ty) = ((u - i0 as f64) as f32, (v - j0 as f64) as f32);
+                        let (tx, ty) = (u - i0 as f32, v - j0 as f32);
                         let k = j0 * w + i0;
                         match (distance_m.get(k..k + 2), distance_m.get(k + w..k + w + 2)) {
                             (Some(a), Some(b)) => {
@@ -242,9 +268,9 @@ impl SensorModel {
                     } else {
                         *floor
                     };
-                    sum += value as f64;
+                    sum += value;
                 }
-                sum
+                sum as f64
             }
             Self::Report {
                 geometry: g,
@@ -275,13 +301,20 @@ pub fn log_likelihoods(
     out: &mut Vec<f64>,
 ) {
     out.resize(particles.len(), 0.0);
+    let beams = model.field_beams(scan);
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(chunk, o)| {
             let base = chunk * CHUNK;
             for (k, v) in o.iter_mut().enumerate() {
                 let i = base + k;
-                *v = model.log_likelihood(particles.x[i], particles.y[i], particles.theta[i], scan);
+                *v = model.log_likelihood_with(
+                    particles.x[i],
+                    particles.y[i],
+                    particles.theta[i],
+                    scan,
+                    &beams,
+                );
             }
         });
 }
