@@ -102,22 +102,15 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Median step time of the production path with `filter` and `n` particles over `scans`
-/// timed scans.
-fn time_production(
-    stream: &SensorStream,
-    filter: FilterConfig,
-    n: usize,
-    scans: usize,
-) -> (f64, f64) {
-    let mut stack = StackConfig {
+/// The replay app of the benchmark: SLAM with `filter` and `n` particles, seed 1.
+fn bench_app(stream: &SensorStream, filter: FilterConfig, n: usize) -> bevy_app::App {
+    let stack = StackConfig {
         filter: FilterConfig {
             particles: n,
             ..filter
         },
         ..Default::default()
     };
-    stack.filter.particles = n;
     let opts = ReplayOptions {
         stack,
         map: None,
@@ -126,7 +119,18 @@ fn time_production(
         progress: false,
         start: None,
     };
-    let mut app = build_replay_app(stream.clone(), &opts, LogLevel::Ignore);
+    build_replay_app(stream.clone(), &opts, LogLevel::Ignore)
+}
+
+/// Median step time of the production path with `filter` and `n` particles over `scans`
+/// timed scans.
+fn time_production(
+    stream: &SensorStream,
+    filter: FilterConfig,
+    n: usize,
+    scans: usize,
+) -> (f64, f64) {
+    let mut app = bench_app(stream, filter, n);
     let (mut seen, mut times, mut beams) = (0, Vec::new(), 0usize);
     while seen < WARM_UP_SCANS + scans {
         let t = Instant::now();
@@ -281,15 +285,11 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         |n| time_production(&stream, FilterConfig::report(), n, scans),
     );
     // The baseline's map: what the production path built by the end of the warm-up.
-    let opts = ReplayOptions {
-        stack: StackConfig::default(),
-        map: None,
-        seed: 1,
-        out_dir: Default::default(),
-        progress: false,
-        start: None,
-    };
-    let mut app = build_replay_app(stream.clone(), &opts, LogLevel::Ignore);
+    let mut app = bench_app(
+        &stream,
+        FilterConfig::default(),
+        FilterConfig::default().particles,
+    );
     let mut seen = 0;
     while seen < WARM_UP_SCANS {
         step(&mut app);

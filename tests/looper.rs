@@ -60,7 +60,7 @@ fn looper_slam_error_is_small_and_three_times_below_dead_reckoning() {
 }
 
 #[test]
-fn report_models_do_no_better_than_dead_reckoning_here_either() {
+fn report_models_are_selectable_and_run_the_whole_lap() {
     // The report's models are selectable and run; on the smoke lap they must still
     // produce a full trajectory (their accuracy is what it is, and is printed).
     let scenario = load("scenarios/smoke.ron");
