@@ -17,7 +17,7 @@ use bevy_ecs::schedule::LogLevel;
 use crate::app::{CurrentScan, step};
 use crate::config::{FilterConfig, StackConfig};
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
-use crate::localization::report_baseline::BaselineFilter;
+use crate::localization::report_baseline::{BaselineFilter, Trig};
 use crate::localization::scan_points::ScanPoints;
 use crate::mapping::plugin::OccupancyMap;
 use crate::replay::stream::{ScanTiming, SensorStream};
@@ -153,6 +153,7 @@ fn time_production(
 /// Median step time of the report's baseline with `n` particles over `scans` scans of
 /// the stream, on the map the production path built in its warm-up.
 fn time_baseline(
+    trig: Trig,
     stream: &SensorStream,
     map: &crate::mapping::OccupancyGrid,
     n: usize,
@@ -176,7 +177,7 @@ fn time_baseline(
         let now = at(scan.time_s);
         let pts = ScanPoints::new(scan, 0.15, 5.0, 1, |_| Pose2::default());
         let t = Instant::now();
-        f.step(&prev, &now, &pts, map, 5.0, &mut rng);
+        f.step(trig, &prev, &now, &pts, map, 5.0, &mut rng);
         times.push(t.elapsed().as_secs_f64() * 1000.0);
         prev = now;
     }
@@ -297,13 +298,25 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
     }
     let map = app.world().resource::<OccupancyMap>().grid.clone();
     let base = sweep("baseline", if quick { 100 } else { 50 }, cap, 1, |n| {
-        (time_baseline(&stream, &map, n, scans), prod.beams)
+        (
+            time_baseline(Trig::PerStep, &stream, &map, n, scans),
+            prod.beams,
+        )
+    });
+    let hoisted = sweep("hoisted", if quick { 100 } else { 50 }, cap, 1, |n| {
+        (
+            time_baseline(Trig::Hoisted, &stream, &map, n, scans),
+            prod.beams,
+        )
     });
     println!();
-    for s in [&base, &report_prod, &prod] {
+    for s in [&base, &hoisted, &report_prod, &prod] {
         let (a, b) = s.fit();
         let label = match s.name.as_str() {
-            "baseline" => "baseline (report Algorithm 2, 0.025 m ray steps, 1 thread)",
+            "baseline" => {
+                "baseline (report Algorithm 2, 0.025 m ray steps, trigonometry per step, 1 thread)"
+            }
+            "hoisted" => "baseline with the ray trigonometry hoisted (as LLVM compiles it plainly)",
             "production" => "production (likelihood field)",
             _ => "report ray-cast model on the production path",
         };
@@ -322,6 +335,10 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
     println!();
     println!("baseline ... {} particles at 10 Hz", base.at_10hz());
     println!(
+        "baseline, trigonometry hoisted ... {} particles at 10 Hz",
+        hoisted.at_10hz()
+    );
+    println!(
         "report model, production path ... {} particles at 10 Hz",
         report_prod.at_10hz()
     );
@@ -330,6 +347,11 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         "ratio production / baseline: {:.1}; report model on the production path / baseline: {:.1}",
         prod.at_10hz() as f64 / base.at_10hz().max(1) as f64,
         report_prod.at_10hz() as f64 / base.at_10hz().max(1) as f64
+    );
+    println!(
+        "against the hoisted baseline: production {:.1}; report model on the production path {:.1}",
+        prod.at_10hz() as f64 / hoisted.at_10hz().max(1) as f64,
+        report_prod.at_10hz() as f64 / hoisted.at_10hz().max(1) as f64
     );
     if let Some(m) = peak_memory_mib() {
         println!("peak memory: {m:.0} MiB");

@@ -7,6 +7,11 @@
 //! range), and scores `1 / |cast - measured|`, summed over the beams; weights
 //! normalised linearly; low-variance resampling; the weighted-mean estimate. Plain loops
 //! over an array of structures, trigonometry in the inner loop, as the report wrote it.
+//!
+//! [`Trig::PerStep`] evaluates that trigonometry at every ray step, as the report's C++
+//! runs (GCC keeps `cos`/`sin` calls in place under its default `-fmath-errno`). LLVM
+//! instead hoists the loop-invariant calls out of the ray loop, so the same Rust code
+//! compiled plainly is the "trigonometry hoisted" variant: [`Trig::Hoisted`].
 
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
@@ -18,6 +23,15 @@ use crate::mapping::OccupancyGrid;
 
 /// Ray-march step of Algorithm 2, m.
 pub const STEP_M: f64 = 0.025;
+
+/// Where the ray direction's trigonometry is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trig {
+    /// At every ray step, as the report's code executes (the literal port).
+    PerStep,
+    /// Once per beam, where the compiler hoists it.
+    Hoisted,
+}
 
 /// One particle as the report kept it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -51,7 +65,26 @@ impl BaselineFilter {
 
     /// One full step: action model, sensor model, resampling, estimate; rays are cast up
     /// to `max_range_m`. Returns the estimate and the number of ray steps taken.
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
+        &mut self,
+        trig: Trig,
+        from: &Pose2,
+        to: &Pose2,
+        scan: &ScanPoints,
+        map: &OccupancyGrid,
+        max_range_m: f64,
+        rng: &mut impl Rng,
+    ) -> (Pose2, u64) {
+        // Two compiled copies: a run-time test inside the loop would itself stop the
+        // compiler from hoisting.
+        match trig {
+            Trig::PerStep => self.step_with::<true>(from, to, scan, map, max_range_m, rng),
+            Trig::Hoisted => self.step_with::<false>(from, to, scan, map, max_range_m, rng),
+        }
+    }
+
+    fn step_with<const PER_STEP: bool>(
         &mut self,
         from: &Pose2,
         to: &Pose2,
@@ -85,6 +118,8 @@ impl BaselineFilter {
                 let mut d = 0.0;
                 while d < max_range_m {
                     steps += 1;
+                    // An opaque copy keeps the trigonometry below in the loop.
+                    let a = if PER_STEP { std::hint::black_box(a) } else { a };
                     if map
                         .at_world(ox + d * a.cos(), oy + d * a.sin())
                         .is_some_and(|v| v > 0)
@@ -162,9 +197,11 @@ mod tests {
         let pts = ScanPoints::new(&scan, 0.15, 5.0, 1, |_| Pose2::default());
         let mut f = BaselineFilter::new(10, start);
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let (est, steps) = f.step(&start, &start, &pts, &map, 5.0, &mut rng);
-        assert!(est.distance(&start) < 1e-12);
-        // Each of the 10 rays marches 1.0 / 0.025 = 40 steps, plus the one that hits.
-        assert_eq!(steps, 10 * 41);
+        for trig in [Trig::PerStep, Trig::Hoisted] {
+            let (est, steps) = f.step(trig, &start, &start, &pts, &map, 5.0, &mut rng);
+            assert!(est.distance(&start) < 1e-12);
+            // Each of the 10 rays marches 1.0 / 0.025 = 40 steps, plus the one that hits.
+            assert_eq!(steps, 10 * 41);
+        }
     }
 }

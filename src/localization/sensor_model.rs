@@ -24,7 +24,7 @@ use super::particles::Particles;
 use super::rng::CHUNK;
 use super::scan_points::ScanPoints;
 use crate::mapping::distance_grid::distance_transform;
-use crate::mapping::raycast::cast_ray;
+use crate::mapping::ray_march::RayMarcher;
 use crate::mapping::{GridGeometry, OccupancyGrid};
 
 /// Parameters of the likelihood-field model.
@@ -143,15 +143,27 @@ pub enum SensorModel {
         /// The value for endpoints off the grid (the value at `max_distance_m`).
         floor: f32,
     },
-    /// Occupancy mask for ray casting.
+    /// Occupancy mask and jump table for ray casting.
     Report {
         /// Grid placement.
         geometry: GridGeometry,
-        /// True where a ray stops.
-        blocked: Vec<bool>,
+        /// Exact ray casts that skip free space.
+        marcher: RayMarcher,
         /// The model's parameters.
         config: ReportModelConfig,
     },
+}
+
+/// A scan made ready for one model, once per scan, so that the per-particle work is a
+/// rotation in f32 and the model's own per-beam work.
+#[derive(Clone, Debug)]
+pub enum PreparedScan {
+    /// The hit beams' endpoints in cell units (`end / meters_per_cell`).
+    Field(Vec<[f32; 2]>),
+    /// Per beam, in cell units: origin `(ox, oy)` and unit direction `(cos, sin)` in the
+    /// robot frame, the measured range, and the cast's limit (twice the range, at least
+    /// 2 m, plus 1 m: far enough that a beam past its wall still scores near 0).
+    Report(Vec<[f32; 6]>),
 }
 
 impl SensorModel {
@@ -188,11 +200,7 @@ impl SensorModel {
             }
             SensorModelConfig::Report(c) => Self::Report {
                 geometry: map.geometry,
-                blocked: map
-                    .cells
-                    .iter()
-                    .map(|&v| v > c.occupied_threshold)
-                    .collect(),
+                marcher: RayMarcher::new(&map.geometry, |i| map.cells[i] > c.occupied_threshold),
                 config: c,
             },
         }
@@ -200,42 +208,57 @@ impl SensorModel {
 
     /// Log likelihood of the scan from one pose.
     pub fn log_likelihood(&self, x: f64, y: f64, theta: f64, scan: &ScanPoints) -> f64 {
-        self.log_likelihood_with(x, y, theta, scan, &self.field_beams(scan))
+        self.log_likelihood_with(x, y, theta, &self.prepare(scan))
     }
 
-    /// The hit beams' endpoints in cell units (`end / meters_per_cell`), once per scan:
-    /// the per-particle work is then a rotation in f32 and four table reads per beam.
-    pub fn field_beams(&self, scan: &ScanPoints) -> Vec<[f32; 2]> {
+    /// The scan in the form [`Self::log_likelihood_with`] reads, made once per scan.
+    pub fn prepare(&self, scan: &ScanPoints) -> PreparedScan {
         match self {
             Self::LikelihoodField { geometry: g, .. } => {
                 let inv = 1.0 / g.meters_per_cell;
-                (0..scan.len())
-                    .filter(|&i| scan.hit[i])
-                    .map(|i| [(scan.end_x[i] * inv) as f32, (scan.end_y[i] * inv) as f32])
-                    .collect()
+                PreparedScan::Field(
+                    (0..scan.len())
+                        .filter(|&i| scan.hit[i])
+                        .map(|i| [(scan.end_x[i] * inv) as f32, (scan.end_y[i] * inv) as f32])
+                        .collect(),
+                )
             }
-            Self::Report { .. } => Vec::new(),
+            Self::Report { geometry: g, .. } => {
+                let inv = 1.0 / g.meters_per_cell;
+                PreparedScan::Report(
+                    (0..scan.len())
+                        .map(|i| {
+                            let (s, c) = scan.angle[i].sin_cos();
+                            let max = scan.range[i].max(1.0) * 2.0 + 1.0;
+                            [
+                                (scan.origin_x[i] * inv) as f32,
+                                (scan.origin_y[i] * inv) as f32,
+                                c as f32,
+                                s as f32,
+                                (scan.range[i] * inv) as f32,
+                                (max * inv) as f32,
+                            ]
+                        })
+                        .collect(),
+                )
+            }
         }
     }
 
-    /// [`Self::log_likelihood`] with the scan's [`Self::field_beams`] already made.
-    pub fn log_likelihood_with(
-        &self,
-        x: f64,
-        y: f64,
-        theta: f64,
-        scan: &ScanPoints,
-        beams: &[[f32; 2]],
-    ) -> f64 {
+    /// [`Self::log_likelihood`] with the scan already [`Self::prepare`]d.
+    pub fn log_likelihood_with(&self, x: f64, y: f64, theta: f64, prepared: &PreparedScan) -> f64 {
         let (s, c) = theta.sin_cos();
-        match self {
-            Self::LikelihoodField {
-                geometry: g,
-                distance_m,
-                table,
-                inv_step,
-                floor,
-            } => {
+        match (self, prepared) {
+            (
+                Self::LikelihoodField {
+                    geometry: g,
+                    distance_m,
+                    table,
+                    inv_step,
+                    floor,
+                },
+                PreparedScan::Field(beams),
+            ) => {
                 let inv = 1.0 / g.meters_per_cell;
                 // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
                 let u0 = ((x - g.origin_x) * inv - 0.5) as f32;
@@ -272,22 +295,34 @@ impl SensorModel {
                 }
                 sum as f64
             }
-            Self::Report {
-                geometry: g,
-                blocked,
-                config,
-            } => {
-                let mut score = 0.0f64;
-                for i in 0..scan.len() {
-                    let (ox, oy) = (scan.origin_x[i], scan.origin_y[i]);
-                    let wx = x + c * ox - s * oy;
-                    let wy = y + s * ox + c * oy;
-                    let max = scan.range[i].max(1.0) * 2.0 + 1.0;
-                    let cast = cast_ray(g, wx, wy, theta + scan.angle[i], max, |j| blocked[j]);
-                    score += 1.0 / (cast - scan.range[i]).abs().max(config.min_error_m);
+            (
+                Self::Report {
+                    geometry: g,
+                    marcher,
+                    config,
+                },
+                PreparedScan::Report(beams),
+            ) => {
+                let inv = 1.0 / g.meters_per_cell;
+                // The particle in cell units (cell corners at whole numbers).
+                let u0 = ((x - g.origin_x) * inv) as f32;
+                let v0 = ((y - g.origin_y) * inv) as f32;
+                let (c, s) = (c as f32, s as f32);
+                let min_error = (config.min_error_m * inv) as f32;
+                let mut score = 0.0f32;
+                for &[ox, oy, bc, bs, range, max] in beams {
+                    let u = u0 + c * ox - s * oy;
+                    let v = v0 + s * ox + c * oy;
+                    // The beam's world direction: its robot-frame direction rotated.
+                    let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
+                    let cast = marcher.cast(u, v, dx, dy, max);
+                    score += 1.0 / (cast - range).abs().max(min_error);
                 }
-                score.max(f64::MIN_POSITIVE).ln()
+                // Errors were measured in cells: each term is `res` times its value in
+                // metres (a common factor that normalisation would remove anyway).
+                ((score as f64) * inv).max(f64::MIN_POSITIVE).ln()
             }
+            _ => unreachable!("a scan prepared for another sensor model"),
         }
     }
 }
@@ -301,7 +336,7 @@ pub fn log_likelihoods(
     out: &mut Vec<f64>,
 ) {
     out.resize(particles.len(), 0.0);
-    let beams = model.field_beams(scan);
+    let prepared = model.prepare(scan);
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(chunk, o)| {
@@ -312,8 +347,7 @@ pub fn log_likelihoods(
                     particles.x[i],
                     particles.y[i],
                     particles.theta[i],
-                    scan,
-                    &beams,
+                    &prepared,
                 );
             }
         });
@@ -344,6 +378,7 @@ mod tests {
     use super::*;
     use crate::geometry::Pose2;
     use crate::mapping::Cell;
+    use crate::mapping::raycast::cast_ray;
     use crate::sensor::{Beam, Scan};
 
     /// A 3 m x 3 m room at 0.05 m with walls on its border ring.
