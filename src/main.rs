@@ -139,7 +139,7 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     set_threads(args.threads)?;
     let timing = ScanTiming {
         time_offset_s: args.lidar_offset,
-        spread_period_s: args.scan_period,
+        spread_period_s: args.scan_period.unwrap_or(ScanTiming::AUTO),
     };
     let seed = args.seed.unwrap_or(1);
     let (stream, start, seed, recorded_stack) = match log_format(&args.log)? {
@@ -229,6 +229,15 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     ) {
         println!(
             "pose error against TRUE_POSE: mean {mean:.4} m, max {max:.4} m; odometry: mean {om:.4} m, max {ox:.4} m"
+        );
+    }
+    if let Some(r) = &m.retimed_reference {
+        println!(
+            "against TRUE_POSE re-timed to its even rate: mean {:.4} m, max {:.4} m; odometry: mean {:.4} m, max {:.4} m",
+            r.pose_error_mean_m,
+            r.pose_error_max_m,
+            r.odometry_error_mean_m,
+            r.odometry_error_max_m
         );
     }
     println!("outputs in {}", out_dir.display());
@@ -326,13 +335,15 @@ struct ReplayArgs {
     /// motion capture's latency against the odometry's clock.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     reference_offset: f64,
+
     /// CARMEN logs: replace the odometry by the laser poses plus seeded drift (5 % of
     /// translation, 5 % of rotation, 2 deg per metre), for logs whose poses are corrected.
     #[arg(long)]
     synthetic_odometry: Option<u64>,
-    /// Spread single-stamp scans over this period, s (0: keep the stamps).
-    #[arg(long, default_value_t = 0.0)]
-    scan_period: f64,
+    /// Spread single-stamp scans over this period, s, the turn ending at its stamp
+    /// (0: keep the stamps; default: the median interval between scans).
+    #[arg(long)]
+    scan_period: Option<f64>,
     /// Model set.
     #[arg(long, value_enum, default_value_t)]
     models: Models,

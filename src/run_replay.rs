@@ -22,6 +22,7 @@ use crate::replay::lcm_log_io::LogWriter;
 use crate::replay::lcm_slam_types::{OccupancyGridMsg, ParticleMsg, ParticlesMsg};
 use crate::replay::lcm_types::PoseMsg;
 use crate::replay::plugin::ReplayPlugin;
+use crate::replay::retime::retime_bursts;
 use crate::replay::stream::SensorStream;
 use crate::run::{resample_track, write_outputs};
 use crate::schedule::TICK_PERIOD_S;
@@ -67,6 +68,9 @@ pub struct ReplayMetrics {
     pub odometry_error_mean_m: Option<f64>,
     /// Largest dead-reckoning error, m.
     pub odometry_error_max_m: Option<f64>,
+    /// The same scores against the reference re-stamped at its sensor's even rate
+    /// (`replay::retime`: the drive-square motion capture arrives in bursts).
+    pub retimed_reference: Option<RetimedScore>,
     /// Ticks run.
     pub steps: u64,
     /// Recording time replayed, s.
@@ -98,6 +102,23 @@ pub fn build_replay_app(stream: SensorStream, opts: &ReplayOptions, ambiguity: L
     };
     build_app(setup, ReplayPlugin::new(stream), ambiguity)
 }
+
+/// Pose errors against the re-timed reference.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RetimedScore {
+    /// Mean position error of the estimate, m.
+    pub pose_error_mean_m: f64,
+    /// Largest position error of the estimate, m.
+    pub pose_error_max_m: f64,
+    /// Mean dead-reckoning error, m.
+    pub odometry_error_mean_m: f64,
+    /// Largest dead-reckoning error, m.
+    pub odometry_error_max_m: f64,
+}
+
+/// Samples either side over which `retime_bursts` looks for the least delay (1 s of a
+/// 100 Hz motion capture).
+const RETIME_WINDOW: usize = 100;
 
 /// Replays `stream` and writes the outputs; returns the metrics.
 pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<ReplayMetrics> {
@@ -137,11 +158,21 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
     let record = w.resource::<RunRecord>();
     let has_truth = !record.truth.is_empty();
     let slam = has_truth.then(|| error_stats(&record.estimates, &record.truth));
-    let odom = has_truth.then(|| {
-        error_stats(
-            &resample_track(&record.odometry, &record.estimates),
-            &record.truth,
-        )
+    let odometry_at_estimates = resample_track(&record.odometry, &record.estimates);
+    let odom = has_truth.then(|| error_stats(&odometry_at_estimates, &record.truth));
+    let retimed_reference = has_truth.then(|| {
+        let mut truth = record.truth.clone();
+        retime_bursts(&mut truth, RETIME_WINDOW);
+        let (s, o) = (
+            error_stats(&record.estimates, &truth),
+            error_stats(&odometry_at_estimates, &truth),
+        );
+        RetimedScore {
+            pose_error_mean_m: s.mean_m,
+            pose_error_max_m: s.max_m,
+            odometry_error_mean_m: o.mean_m,
+            odometry_error_max_m: o.max_m,
+        }
     });
     let m = ReplayMetrics {
         log: log.display().to_string(),
@@ -154,6 +185,7 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
         heading_error_mean_deg: slam.map(|s| s.heading_mean_deg),
         odometry_error_mean_m: odom.map(|s| s.mean_m),
         odometry_error_max_m: odom.map(|s| s.max_m),
+        retimed_reference,
         steps: ticks,
         sim_time_s: ticks as f64 * TICK_PERIOD_S,
         wall_time_s,

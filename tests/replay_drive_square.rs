@@ -1,28 +1,22 @@
-//! Real data (issue 4, in progress): the course's drive-square log replayed through
-//! the same schedule in SLAM mode, scored against its motion-capture truth.
+//! Real data (issue 4): the course's drive-square log replayed through the same schedule
+//! in SLAM mode, scored against its motion-capture truth.
+//!
+//! The log's TRUE_POSE messages are stamped on arrival, in bursts (gaps of 150-370 ms,
+//! then samples 1.5 ms apart), so the reference is scored two ways: as recorded, and
+//! re-stamped at the motion capture's even rate (`replay::retime`).
 
 mod common;
 
 use botlab::config::StackConfig;
+use botlab::replay::retime::retime_bursts;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::run_replay::{ReplayOptions, replay};
+use botlab::run_replay::{ReplayMetrics, ReplayOptions, replay};
 
-#[test]
-fn drive_square_slam_beats_dead_reckoning() {
-    // Arrange: the log, with the scans' stamps moved 0.1 s later (they agree best with
-    // the motion capture then).
+fn run(timing: ScanTiming, name: &str) -> ReplayMetrics {
     let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
-    let stream = SensorStream::from_lcm(
-        &log,
-        "TRUE_POSE",
-        &ScanTiming {
-            time_offset_s: 0.1,
-            spread_period_s: 0.0,
-        },
-    )
-    .expect("the log reads");
+    let stream = SensorStream::from_lcm(&log, "TRUE_POSE", &timing).expect("the log reads");
     assert!(stream.damage.is_empty(), "{:?}", stream.damage);
-    let out = common::scratch("replay_drive_square");
+    let out = common::scratch(name);
     let opts = ReplayOptions {
         stack: StackConfig::default(),
         map: None,
@@ -31,17 +25,79 @@ fn drive_square_slam_beats_dead_reckoning() {
         progress: false,
         start: None,
     };
-    // Act.
     let m = replay(&log, stream, &opts).expect("replay");
-    eprintln!("drive_square: {m:?}");
-    // Assert: every scan used, dead reckoning as the course measured it, SLAM well below.
+    eprintln!("{name}: {m:?}");
+    assert!(out.join("slam.log").exists());
+    m
+}
+
+#[test]
+fn drive_square_slam_with_the_defaults_meets_the_targets_against_the_retimed_reference() {
+    // Act: the defaults (stamps as recorded, each turn's beams de-skewed over the scan
+    // period, which the log's stamps give).
+    let m = run(ScanTiming::default(), "replay_drive_square");
+    // Assert: every scan used; dead reckoning as the course measured it.
     assert_eq!(m.scans, 305);
     let odom = m.odometry_error_mean_m.unwrap();
     assert!((odom - 0.064).abs() < 0.002, "odometry error {odom}");
+    let r = m.retimed_reference.expect("the log has TRUE_POSE");
+    assert!(
+        r.pose_error_mean_m <= 0.03 && r.pose_error_max_m <= 0.15,
+        "SLAM against the re-timed reference: {r:?}"
+    );
+    assert!(r.pose_error_mean_m < 0.6 * r.odometry_error_mean_m, "{r:?}");
+}
+
+#[test]
+fn drive_square_slam_beats_dead_reckoning_against_truth_as_recorded() {
+    // Arrange: scans moved 0.1 s later, where they agree best with the reference as
+    // recorded (whose stamps lag); no spread.
+    let m = run(
+        ScanTiming {
+            time_offset_s: 0.1,
+            spread_period_s: 0.0,
+        },
+        "replay_drive_square_offset",
+    );
+    let odom = m.odometry_error_mean_m.unwrap();
     let slam = m.pose_error_mean_m.unwrap();
     assert!(
-        slam < 0.035 && slam < 0.6 * odom,
+        slam <= 0.03 && slam < 0.6 * odom,
         "SLAM mean error {slam} m"
     );
-    assert!(out.join("slam.log").exists());
+}
+
+#[test]
+fn the_reference_arrives_in_bursts_and_retimes_to_an_even_rate() {
+    // The evidence for re-timing: raw intervals from ~0 to over 300 ms at a 100 Hz mean
+    // rate; afterwards every interval is the rate's.
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let mut truth = SensorStream::from_lcm(&log, "TRUE_POSE", &ScanTiming::default())
+        .expect("the log reads")
+        .truth;
+    let gaps = |t: &[botlab::geometry::StampedPose]| -> (f64, f64) {
+        t.windows(2)
+            .map(|w| w[1].t - w[0].t)
+            .fold((f64::INFINITY, 0.0), |(lo, hi), d| (lo.min(d), hi.max(d)))
+    };
+    let (lo, hi) = gaps(&truth);
+    let rate = (truth.len() - 1) as f64 / (truth.last().unwrap().t - truth[0].t);
+    assert!(
+        lo < 0.003 && hi > 0.3 && (rate - 100.0).abs() < 3.0,
+        "{lo} {hi} {rate}"
+    );
+    retime_bursts(&mut truth, 100);
+    let even = truth
+        .windows(2)
+        .filter(|w| (0.0095..0.0125).contains(&(w[1].t - w[0].t)))
+        .count();
+    let (lo, hi) = gaps(&truth);
+    eprintln!(
+        "re-timed: {even} of {} intervals 9.5-12.5 ms; {lo}..{hi}",
+        truth.len() - 1
+    );
+    assert!(
+        lo > 0.0095 && even as f64 > 0.95 * (truth.len() - 1) as f64,
+        "{even} {lo} {hi}"
+    );
 }

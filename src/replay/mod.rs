@@ -16,5 +16,6 @@ pub mod lcm_types;
 pub mod plugin;
 pub mod recording;
 pub mod relations;
+pub mod retime;
 pub mod stream;
 pub mod synthetic_odometry;

@@ -29,7 +29,10 @@ pub struct ScanTiming {
     pub time_offset_s: f64,
     /// When the log stamps all beams of a turn at (nearly) one time, spread them over
     /// this period, in the order measured, the turn ending at the stamp (0: keep the
-    /// stamps). Default 0.
+    /// stamps; [`ScanTiming::AUTO`]: the median interval between consecutive scans).
+    /// Default `AUTO`: the course's RPLidar driver publishes a turn when it ends and
+    /// stamps every beam with that time, so a turn taken while the robot turns is
+    /// skewed unless its beams are de-skewed with odometry over the turn.
     pub spread_period_s: f64,
 }
 
@@ -37,7 +40,7 @@ impl Default for ScanTiming {
     fn default() -> Self {
         Self {
             time_offset_s: 0.0,
-            spread_period_s: 0.0,
+            spread_period_s: Self::AUTO,
         }
     }
 }
@@ -59,6 +62,8 @@ pub struct SensorStream {
     pub short_scans: usize,
     /// Damaged regions of the file, one line each (file and byte offset).
     pub damage: Vec<String>,
+    /// The period each scan's beams were spread over, s (0: kept as stamped).
+    pub scan_period_s: f64,
 }
 
 /// A stream that could not be read.
@@ -123,9 +128,7 @@ impl SensorStream {
                 s.known.push(p.to_stamped());
             }
             match msg {
-                CourseMessage::Lidar(l) if l.rays.len() > 100 => {
-                    s.scans.push(timing.apply(l.to_scan()))
-                }
+                CourseMessage::Lidar(l) if l.rays.len() > 100 => s.scans.push(l.to_scan()),
                 CourseMessage::Lidar(_) => s.short_scans += 1,
                 CourseMessage::Odometry(p) => s.odometry.push(p.to_odometry()),
                 CourseMessage::TruePose(p) => s.truth.push(p.to_stamped()),
@@ -133,6 +136,9 @@ impl SensorStream {
                 _ => *s.skipped_channels.entry(ev.channel.clone()).or_default() += 1,
             }
         }
+        let timing = timing.resolved(&s.scans);
+        s.scan_period_s = timing.spread_period_s;
+        s.scans = s.scans.into_iter().map(|x| timing.apply(x)).collect();
         s.sort();
         if s.scans.is_empty() || s.odometry.is_empty() {
             return Err(StreamError::Empty(path.display().to_string()));
@@ -164,6 +170,25 @@ impl SensorStream {
 }
 
 impl ScanTiming {
+    /// `spread_period_s` value asking for the scans' own median interval.
+    pub const AUTO: f64 = -1.0;
+
+    /// This timing with [`Self::AUTO`] replaced by the median interval between the
+    /// consecutive stamps of `scans` (0 with fewer than two scans).
+    pub fn resolved(&self, scans: &[Scan]) -> Self {
+        if self.spread_period_s >= 0.0 {
+            return *self;
+        }
+        let mut times: Vec<f64> = scans.iter().map(|s| s.time_s).collect();
+        times.sort_by(f64::total_cmp);
+        let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        gaps.sort_by(f64::total_cmp);
+        Self {
+            time_offset_s: self.time_offset_s,
+            spread_period_s: gaps.get(gaps.len() / 2).copied().unwrap_or(0.0).max(0.0),
+        }
+    }
+
     /// Applies the offset and, when asked and the beams share one stamp, the spread.
     pub fn apply(&self, mut scan: Scan) -> Scan {
         scan.time_s += self.time_offset_s;
@@ -216,5 +241,26 @@ mod tests {
         }
         .apply(scan);
         assert!((s.time_s - 9.95).abs() < 1e-12 && s.beams.iter().all(|b| b.dt_s == 0.0));
+    }
+
+    #[test]
+    fn auto_period_is_the_median_scan_interval() {
+        let scan = |t: f64| Scan {
+            time_s: t,
+            beams: vec![],
+        };
+        let scans: Vec<Scan> = [0.0, 0.07, 0.15, 0.22].map(scan).to_vec();
+        let t = ScanTiming::default().resolved(&scans);
+        assert!((t.spread_period_s - 0.07).abs() < 1e-9, "{t:?}");
+        // A given period is kept; one scan has no interval.
+        let fixed = ScanTiming {
+            time_offset_s: 0.0,
+            spread_period_s: 0.0,
+        };
+        assert_eq!(fixed.resolved(&scans), fixed);
+        assert_eq!(
+            ScanTiming::default().resolved(&scans[..1]).spread_period_s,
+            0.0
+        );
     }
 }

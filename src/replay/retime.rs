@@ -1,0 +1,111 @@
+//! Re-timing a fixed-rate sensor whose messages were stamped on arrival, in bursts.
+//!
+//! The drive-square log's motion capture runs at 100 Hz, but its TRUE_POSE messages
+//! arrive in bursts: gaps of 150-370 ms, then a dozen samples 1.5 ms apart (the robot
+//! would be moving at 2.6 m/s between their stamps). Interpolating such a reference at
+//! an estimate's time compares the estimate with a pose up to a few tenths of a second
+//! old. Olson's passive synchronisation ("A passive solution to the sensor
+//! synchronization problem", IROS 2010) bounds a measurement's time by what arrived
+//! after it: with samples taken at least `Δ` apart and stamped on arrival at `aⱼ`,
+//! sample `i` was taken no later than its own arrival, nor later than `Δ` before the
+//! next sample was taken:
+//!
+//! `tᵢ = min(aᵢ, tᵢ₊₁ - Δ)`, from the last sample backwards (`t_last = a_last`),
+//!
+//! with `Δ` 1 % under the rate between the least-delayed arrivals of the first and
+//! last `window` samples. A dropped sample only widens a gap, which the bound allows. The
+//! result keeps the smallest delay of each burst (a constant latency stays), so the
+//! stamps become evenly spaced where the arrivals bunched up.
+
+use crate::geometry::StampedPose;
+
+/// Re-stamps `track` (sorted by time) as described in the module doc; `window` samples
+/// at each end give the rate. Tracks of fewer than 3 samples are left alone.
+pub fn retime_bursts(track: &mut [StampedPose], window: usize) {
+    let n = track.len();
+    if n < 3 {
+        return;
+    }
+    let arrivals: Vec<f64> = track.iter().map(|p| p.t).collect();
+    let rough = (arrivals[n - 1] - arrivals[0]) / (n - 1) as f64;
+    if !(rough > 0.0) {
+        return;
+    }
+    // The first and last arrivals may be late by different amounts: take the period
+    // between the least-delayed arrivals of the first and last windows instead.
+    let least = |range: std::ops::Range<usize>| {
+        range
+            .min_by(|&a, &b| {
+                (arrivals[a] - a as f64 * rough).total_cmp(&(arrivals[b] - b as f64 * rough))
+            })
+            .unwrap_or(0)
+    };
+    let w = window.clamp(1, n / 2);
+    let (j1, j2) = (least(0..w), least(n - w..n));
+    let period = if j2 > j1 {
+        (arrivals[j2] - arrivals[j1]) / (j2 - j1) as f64
+    } else {
+        rough
+    };
+    // 1 % under: with a step longer than the sensor's true one the backward chain
+    // would push every earlier sample back, a little more at each; shorter, it meets
+    // the next least-delayed arrival and resets there.
+    let period = 0.99 * period;
+    if !(period > 0.0) {
+        return;
+    }
+    // Backwards: each sample was taken at the latest time its own arrival and the next
+    // sample's time allow.
+    for i in (0..n - 1).rev() {
+        track[i].t = arrivals[i].min(track[i + 1].t - period);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Pose2;
+
+    #[test]
+    fn bursts_become_the_even_measurement_times() {
+        // Taken every 10 ms from t = 1 s; delivered in bursts of 10 every 100 ms, each
+        // burst 1 ms apart, the last of a burst 2 ms after it was taken.
+        let taken: Vec<f64> = (0..100).map(|i| 1.0 + 0.01 * i as f64).collect();
+        let mut track: Vec<StampedPose> = taken
+            .iter()
+            .enumerate()
+            .map(|(i, _)| {
+                let burst_end = (i / 10) * 10 + 9;
+                let arrival = taken[burst_end] + 0.002 - 0.001 * (burst_end - i) as f64;
+                StampedPose {
+                    t: arrival,
+                    pose: Pose2::new(i as f64, 0.0, 0.0),
+                }
+            })
+            .collect();
+        retime_bursts(&mut track, 50);
+        for (p, &t) in track.iter().zip(&taken) {
+            // Within 1 % of a period per sample back to the burst's end.
+            assert!((p.t - (t + 0.002)).abs() < 1e-3, "{} vs {}", p.t, t + 0.002);
+        }
+    }
+
+    #[test]
+    fn even_stamps_are_kept_and_short_tracks_left_alone() {
+        let mut track: Vec<StampedPose> = (0..20)
+            .map(|i| StampedPose {
+                t: 0.05 * i as f64,
+                pose: Pose2::default(),
+            })
+            .collect();
+        let before = track.clone();
+        retime_bursts(&mut track, 5);
+        for (a, b) in track.iter().zip(&before) {
+            assert!((a.t - b.t).abs() < 1e-12);
+        }
+        let mut two = before[..2].to_vec();
+        two[1].t = 5.0;
+        retime_bursts(&mut two, 5);
+        assert_eq!(two[1].t, 5.0);
+    }
+}
