@@ -117,6 +117,66 @@ impl SuiteReport {
     pub fn passed(&self) -> bool {
         self.maps.iter().all(MapReport::passed)
     }
+
+    /// The query with the largest median call time (ties: the first in suite order), and
+    /// the slowest single call of the suite; `None` when no call was timed.
+    pub fn slowest(&self) -> Option<SlowestQuery> {
+        let mut best: Option<SlowestQuery> = None;
+        let mut max_call_us = 0.0f64;
+        for m in &self.maps {
+            for o in &m.pairs {
+                let Some(t) = TimingStats::of(&o.times_us) else {
+                    continue;
+                };
+                max_call_us = max_call_us.max(t.max);
+                if best.as_ref().is_none_or(|b| t.median > b.median_us) {
+                    best = Some(SlowestQuery {
+                        map: m.name.clone(),
+                        pair: o.pair,
+                        found: o.found,
+                        median_us: t.median,
+                        calls: t.count,
+                        max_call_us: 0.0,
+                    });
+                }
+            }
+        }
+        best.map(|b| SlowestQuery { max_call_us, ..b })
+    }
+}
+
+/// The slowest query of a suite run ([`SuiteReport::slowest`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlowestQuery {
+    /// The map's test name.
+    pub map: String,
+    /// The pair.
+    pub pair: PosePair,
+    /// Whether it returned a path.
+    pub found: bool,
+    /// Its median call time, µs.
+    pub median_us: f64,
+    /// Its number of timed calls.
+    pub calls: usize,
+    /// The slowest single call of the whole suite (any query), µs: with few repeats one
+    /// preempted call shows here, not in the medians.
+    pub max_call_us: f64,
+}
+
+impl fmt::Display for SlowestQuery {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "Slowest query: {} {} -> {} ({}): median {:.1} us over {} calls; slowest single call of the suite {:.1} us",
+            self.map,
+            CoursePose(self.pair.start),
+            CoursePose(self.pair.goal),
+            if self.found { "path" } else { "no path" },
+            self.median_us,
+            self.calls,
+            self.max_call_us
+        )
+    }
 }
 
 /// A pose as the course prints it: `(x,y,0)`.
@@ -181,6 +241,9 @@ impl fmt::Display for SuiteReport {
                 }
             }
         }
+        if let Some(s) = self.slowest() {
+            writeln!(f, "\n{s}")?;
+        }
         let passed = self.maps.iter().filter(|m| m.passed()).count();
         let total = self.maps.len();
         if passed == total {
@@ -207,5 +270,48 @@ mod tests {
         );
         assert_eq!(t.std, 1.25f64.sqrt());
         assert_eq!(TimingStats::of(&[]), None);
+    }
+
+    #[test]
+    fn slowest_is_by_median_and_max_is_of_any_call() {
+        let pair = |x| PosePair {
+            start: (x, 0.0),
+            goal: (0.0, 1.0),
+            should_exist: true,
+        };
+        let outcome = |x, times_us: Vec<f64>| PairOutcome {
+            pair: pair(x),
+            found: true,
+            valid: true,
+            correct: true,
+            no_path: None,
+            expanded: 1,
+            waypoints: 2,
+            times_us,
+        };
+        let report = SuiteReport {
+            maps: vec![
+                MapReport {
+                    name: "a".into(),
+                    // One preempted call: the largest max, but not the largest median.
+                    pairs: vec![outcome(1.0, vec![5.0, 900.0, 5.0])],
+                },
+                MapReport {
+                    name: "b".into(),
+                    pairs: vec![outcome(2.0, vec![40.0, 50.0, 60.0]), outcome(3.0, vec![])],
+                },
+            ],
+        };
+        let s = report.slowest().unwrap();
+        assert_eq!(
+            (s.map.as_str(), s.pair, s.median_us),
+            ("b", pair(2.0), 50.0)
+        );
+        assert_eq!((s.calls, s.max_call_us), (3, 900.0));
+        assert!(report.to_string().contains(
+            "Slowest query: b (2,0,0) -> (0,1,0) (path): median 50.0 us over 3 calls; \
+             slowest single call of the suite 900.0 us"
+        ));
+        assert_eq!(SuiteReport { maps: vec![] }.slowest(), None);
     }
 }
