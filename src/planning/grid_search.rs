@@ -19,15 +19,17 @@
 //! `S > |n| (sqrt2 |n| + 1/2)`, i.e. up to ~55,000 diagonal steps of difference. The
 //! reported length is counted exactly, `#straight + #diagonal * sqrt2`, from the path.
 //!
-//! Buffers are flat arrays indexed by cell with generation counters, so nothing is cleared
-//! or allocated per query or per expansion; the open list is a binary heap with lazy
-//! deletion. Start and goal in different components (see `passability.rs`) give
-//! [`NoPathReason::Unreachable`] before any search.
+//! Buffers are flat: one 16-byte record per cell (`g`, parent, stamp) whose stamp tells
+//! whether it belongs to the current query (seen) or was also expanded (closed), so
+//! nothing is cleared or allocated per query or per expansion. The open list is a 4-ary
+//! heap with lazy deletion (`open_list.rs`); the moves allowed from each cell are a
+//! precomputed bit mask (`passability.rs`), so the inner loop has no bounds or corner
+//! checks, and `h` comes from coordinates (one division per expansion, none per move). Start and goal in
+//! different components (see `passability.rs`) give [`NoPathReason::Unreachable`] before
+//! any search.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
-use super::passability::{DIAGONAL, PassabilityGrid, STRAIGHT};
+use super::open_list::{Open, OpenList};
+use super::passability::{DIAGONAL, DIAGONAL_MOVES, MOVES, PassabilityGrid, STRAIGHT};
 use crate::mapping::Cell;
 
 /// Why there is no path.
@@ -84,51 +86,24 @@ impl CellPath {
     }
 }
 
-/// An open-list entry; the heap's greatest is the lowest `f`, then lowest `h`, then index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Open {
-    f: u64,
-    h: u64,
-    index: u32,
+/// One cell's search state; valid for the current query when `stamp >> 1` is its
+/// generation, the low bit telling whether the cell has been expanded.
+#[derive(Clone, Copy, Debug, Default)]
+struct Node {
+    g: u64,
+    parent: u32,
+    stamp: u32,
 }
 
-impl Ord for Open {
-    fn cmp(&self, o: &Self) -> Ordering {
-        (o.f, o.h, o.index).cmp(&(self.f, self.h, self.index))
-    }
-}
-
-impl PartialOrd for Open {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-
-/// The eight moves as (dx, dy); the first four are straight.
-const MOVES: [(i64, i64); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (1, -1),
-    (-1, 1),
-    (-1, -1),
-];
-
-/// Reusable search buffers: flat per-cell arrays, valid where a cell's stamp is the
-/// current `generation`. They grow to the largest grid searched and are never cleared.
-/// Cells are indexed by `u32`, so grids may have up to 2^32 cells.
+/// Reusable search buffers: one [`Node`] per cell, valid where its stamp is of the
+/// current `generation`. They grow to the largest grid searched and are never cleared
+/// (but once every 2^31 queries). Cells are indexed by `u32`, so grids may have up to
+/// 2^32 cells.
 #[derive(Debug, Default)]
 pub struct GridSearch {
-    g: Vec<u64>,
-    parent: Vec<u32>,
-    /// `generation` when `g` and `parent` of the cell are from the current query.
-    seen: Vec<u32>,
-    /// `generation` when the cell has been expanded in the current query.
-    closed: Vec<u32>,
+    nodes: Vec<Node>,
     generation: u32,
-    heap: BinaryHeap<Open>,
+    open: OpenList,
 }
 
 impl GridSearch {
@@ -164,13 +139,13 @@ impl GridSearch {
         }
         self.begin(space.width() * space.height());
         // Same component, so the search reaches the goal.
-        let expanded = self.run(space, s, Some(t));
+        let expanded = self.run::<true>(space, s, t);
         let w = space.width();
         let mut cells = vec![goal];
         let (mut straight_steps, mut diagonal_steps) = (0, 0);
         let mut i = t;
         while i != s {
-            let p = self.parent[i] as usize;
+            let p = self.nodes[i].parent as usize;
             if i % w != p % w && i / w != p / w {
                 diagonal_steps += 1;
             } else {
@@ -197,7 +172,7 @@ impl GridSearch {
             .filter(|&i| space.is_passable(i));
         self.begin(space.width() * space.height());
         if let Some(s) = s {
-            self.run(space, s, None);
+            self.run::<false>(space, s, 0);
         }
         s.is_some()
     }
@@ -205,90 +180,101 @@ impl GridSearch {
     /// The fixed-point path cost ([`STRAIGHT`] per straight step) of a cell reached by the
     /// last query, `None` when it was not reached.
     pub fn reached_cost(&self, index: usize) -> Option<u64> {
-        (self.generation != 0 && self.seen.get(index) == Some(&self.generation))
-            .then(|| self.g[index])
+        let n = self.nodes.get(index)?;
+        (self.generation != 0 && n.stamp >> 1 == self.generation).then_some(n.g)
     }
 
     /// Grows the buffers to `n` cells now, so that queries on grids up to that size
     /// allocate nothing but their result.
     pub fn reserve(&mut self, n: usize) {
-        if self.g.len() < n {
-            self.g.resize(n, 0);
-            self.parent.resize(n, 0);
-            self.seen.resize(n, 0);
-            self.closed.resize(n, 0);
-            self.heap.reserve(n / 8);
+        if self.nodes.len() < n {
+            self.nodes.resize(n, Node::default());
+            self.open.reserve(n / 8);
         }
     }
 
     /// Starts a query: grows the buffers and moves to a fresh generation.
     fn begin(&mut self, n: usize) {
         self.reserve(n);
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            self.seen.fill(0);
-            self.closed.fill(0);
+        self.generation += 1;
+        if self.generation >= 1 << 31 {
+            self.nodes.fill(Node::default());
             self.generation = 1;
         }
-        self.heap.clear();
+        self.open.clear();
     }
 
-    /// Best-first search from `s` after [`Self::begin`]; stops when `t` is expanded (never
-    /// with `t = None`, which with `h = 0` is Dijkstra). Returns the number expanded.
-    fn run(&mut self, space: &PassabilityGrid, s: usize, t: Option<usize>) -> usize {
+    /// Best-first search from `s` after [`Self::begin`]: A* that stops when `t` is
+    /// expanded, or with `ASTAR = false` Dijkstra (`h = 0`) over the whole component.
+    /// Returns the number expanded.
+    fn run<const ASTAR: bool>(&mut self, space: &PassabilityGrid, s: usize, t: usize) -> usize {
         let w = space.width();
-        let stamp = self.generation;
-        let h = |i: usize| match t {
-            Some(t) => {
-                let dx = (i % w).abs_diff(t % w) as u64;
-                let dy = (i / w).abs_diff(t / w) as u64;
+        let (seen, closed) = (self.generation << 1, (self.generation << 1) | 1);
+        let (tx, ty) = ((t % w) as i64, (t / w) as i64);
+        let h = |x: i64, y: i64| {
+            if ASTAR {
+                let (dx, dy) = (x.abs_diff(tx), y.abs_diff(ty));
                 DIAGONAL * dx.min(dy) + STRAIGHT * dx.abs_diff(dy)
+            } else {
+                0
             }
-            None => 0,
         };
-        self.g[s] = 0;
-        self.seen[s] = stamp;
-        self.heap.push(Open {
-            f: h(s),
-            h: h(s),
+        let offsets = space.move_offsets();
+        let entry = space.entry_costs();
+        let nodes = &mut self.nodes;
+        nodes[s] = Node {
+            g: 0,
+            parent: s as u32,
+            stamp: seen,
+        };
+        let hs = h((s % w) as i64, (s / w) as i64);
+        self.open.push(Open {
+            f: hs,
+            h: hs,
             index: s as u32,
         });
         let mut expanded = 0;
-        while let Some(Open { index, .. }) = self.heap.pop() {
+        while let Some(Open { index, .. }) = self.open.pop() {
             let i = index as usize;
-            if self.closed[i] == stamp {
+            if nodes[i].stamp == closed {
                 continue; // a stale entry (lazy deletion)
             }
-            self.closed[i] = stamp;
+            nodes[i].stamp = closed;
             expanded += 1;
-            if Some(i) == t {
+            if ASTAR && i == t {
                 break;
             }
+            let gi = nodes[i].g;
             let (x, y) = ((i % w) as i64, (i / w) as i64);
-            for (k, &(dx, dy)) in MOVES.iter().enumerate() {
-                let (nx, ny) = (x + dx, y + dy);
-                let diagonal = k >= 4;
-                if !space.is_passable_xy(nx, ny)
-                    || (diagonal && !(space.is_passable_xy(nx, y) && space.is_passable_xy(x, ny)))
-                {
-                    continue;
-                }
-                let n = ny as usize * w + nx as usize;
-                if self.closed[n] == stamp {
-                    continue;
-                }
-                let step = if diagonal { DIAGONAL } else { STRAIGHT };
-                let g = self.g[i] + step + space.entry_cost(n);
-                if self.seen[n] != stamp || g < self.g[n] {
-                    self.g[n] = g;
-                    self.parent[n] = index;
-                    self.seen[n] = stamp;
-                    let hn = h(n);
-                    self.heap.push(Open {
-                        f: g + hn,
-                        h: hn,
-                        index: n as u32,
-                    });
+            let moves = space.moves(i);
+            // Straight moves (bits 0-3), then diagonal ones (bits 4-7), in MOVES order.
+            for (mut bits, step) in [
+                (moves & !DIAGONAL_MOVES, STRAIGHT),
+                (moves & DIAGONAL_MOVES, DIAGONAL),
+            ] {
+                while bits != 0 {
+                    let k = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let n = i.wrapping_add_signed(offsets[k]);
+                    let node = &mut nodes[n];
+                    if node.stamp == closed {
+                        continue;
+                    }
+                    let g = gi + step + if entry.is_empty() { 0 } else { entry[n] };
+                    if node.stamp != seen || g < node.g {
+                        *node = Node {
+                            g,
+                            parent: index,
+                            stamp: seen,
+                        };
+                        let (dx, dy) = MOVES[k];
+                        let hn = h(x + dx, y + dy);
+                        self.open.push(Open {
+                            f: g + hn,
+                            h: hn,
+                            index: n as u32,
+                        });
+                    }
                 }
             }
         }

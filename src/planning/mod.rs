@@ -8,6 +8,7 @@ pub mod course_suite;
 pub mod grid_search;
 pub mod movingai;
 pub mod obstacle_distance;
+pub mod open_list;
 pub mod passability;
 pub mod simplify;
 

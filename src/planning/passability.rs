@@ -13,6 +13,10 @@
 //! a row-major flood fill labels them, and start and goal in different components means
 //! no path without searching (the course's impassable `narrow` pair would otherwise
 //! expand ~44,000 cells).
+//!
+//! Moves: for each cell, one bit per move of [`MOVES`] that A* may take from it (the
+//! target on the grid and passable, and for a diagonal both orthogonal neighbours too),
+//! computed once here so the search's inner loop has no bounds or corner checks.
 
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +30,22 @@ pub const DIAGONAL: u64 = 6_074_001_000;
 /// Label of impassable cells in [`PassabilityGrid::component`].
 pub const NO_COMPONENT: u32 = u32::MAX;
 
+/// The eight moves as (dx, dy); the first four are straight, the last four diagonal.
+/// Bit `k` of [`PassabilityGrid::moves`] is move `k`.
+pub const MOVES: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+/// The bits of the diagonal moves in a [`PassabilityGrid::moves`] mask.
+pub const DIAGONAL_MOVES: u8 = 0b1111_0000;
+
 /// Passable cells, entry costs and components of a `width` x `height` row-major grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PassabilityGrid {
@@ -35,6 +55,8 @@ pub struct PassabilityGrid {
     /// Extra fixed-point cost of entering each cell; empty when there is none.
     entry_cost: Vec<u64>,
     component: Vec<u32>,
+    /// Per cell, bit `k` set when move `k` of [`MOVES`] may be taken from it.
+    moves: Vec<u8>,
 }
 
 /// The wall cost: an extra cost for entering cells near obstacles (see the file header).
@@ -64,13 +86,28 @@ impl PassabilityGrid {
     pub fn from_mask(width: usize, height: usize, mut passable: Vec<bool>) -> Self {
         passable.resize(width * height, false);
         let component = label_components(width, height, &passable);
-        Self {
+        let mut out = Self {
             width,
             height,
             passable,
             entry_cost: Vec::new(),
             component,
-        }
+            moves: Vec::new(),
+        };
+        out.moves = (0..width * height)
+            .map(|i| {
+                let (x, y) = ((i % width) as i64, (i / width) as i64);
+                let mut mask = 0u8;
+                for (k, &(dx, dy)) in MOVES.iter().enumerate() {
+                    let (nx, ny) = (x + dx, y + dy);
+                    let open = out.is_passable_xy(nx, ny)
+                        && (k < 4 || (out.is_passable_xy(nx, y) && out.is_passable_xy(x, ny)));
+                    mask |= u8::from(open) << k;
+                }
+                mask
+            })
+            .collect();
+        out
     }
 
     /// The cells of `grid` that clear `radius_m`, with the wall cost when given.
@@ -140,6 +177,25 @@ impl PassabilityGrid {
     #[inline]
     pub fn has_entry_costs(&self) -> bool {
         !self.entry_cost.is_empty()
+    }
+
+    /// The moves A* may take from the cell at `index`: bit `k` for move `k` of [`MOVES`]
+    /// (0 off the grid). Impassable cells may have moves out; the search never stands on
+    /// one.
+    #[inline]
+    pub fn moves(&self, index: usize) -> u8 {
+        self.moves.get(index).copied().unwrap_or(0)
+    }
+
+    /// The row-major index offset of each move of [`MOVES`] (`dy * width + dx`).
+    pub fn move_offsets(&self) -> [isize; 8] {
+        MOVES.map(|(dx, dy)| dy as isize * self.width as isize + dx as isize)
+    }
+
+    /// The extra entry costs per cell (empty when there are none).
+    #[inline]
+    pub fn entry_costs(&self) -> &[u64] {
+        &self.entry_cost
     }
 
     /// Component label of the cell at `index`: equal labels are mutually reachable;
@@ -212,6 +268,33 @@ mod tests {
         assert_eq!(labels, vec![0, n, 1, n, 1, 1, 2, n, n]);
         assert_eq!(p.component(9), NO_COMPONENT);
         assert!(!p.is_passable_xy(-1, 0) && !p.is_passable_xy(0, 3) && p.is_passable_xy(2, 1));
+    }
+
+    #[test]
+    fn moves_forbid_corner_cutting_and_leaving_the_grid() {
+        // Row y = 0 first: (1, 0) is blocked.
+        #[rustfmt::skip]
+        let mask = [
+            true, false, true,
+            true, true,  true,
+            true, true,  true,
+        ];
+        let p = PassabilityGrid::from_mask(3, 3, mask.to_vec());
+        let bits = |i| {
+            (0..8)
+                .filter(|k| p.moves(i) >> k & 1 == 1)
+                .map(|k| MOVES[k])
+                .collect::<Vec<_>>()
+        };
+        // (0, 0): right is blocked, and so is the diagonal past it.
+        assert_eq!(bits(0), vec![(0, 1)]);
+        // (1, 1): all but down, and neither diagonal beside the block.
+        assert_eq!(bits(4), vec![(1, 0), (-1, 0), (0, 1), (1, 1), (-1, 1)]);
+        // (2, 2), the top right corner: left, down and down-left only.
+        assert_eq!(bits(8), vec![(-1, 0), (0, -1), (-1, -1)]);
+        assert_eq!(p.moves(9), 0);
+        assert_eq!(p.move_offsets(), [1, -1, 3, -3, 4, -2, 2, -4]);
+        assert_eq!(p.moves(4) & DIAGONAL_MOVES, 0b0101_0000);
     }
 
     #[test]
