@@ -21,12 +21,12 @@
 //!
 //! Buffers are flat: one 16-byte record per cell (`g`, parent, stamp) whose stamp tells
 //! whether it belongs to the current query (seen) or was also expanded (closed), so
-//! nothing is cleared or allocated per query or per expansion. The open list is a 4-ary
+//! nothing is cleared or allocated per query or per expansion. The open list is a radix
 //! heap with lazy deletion (`open_list.rs`); the moves allowed from each cell are a
 //! precomputed bit mask (`passability.rs`), so the inner loop has no bounds or corner
-//! checks, and `h` comes from coordinates (one division per expansion, none per move). Start and goal in
-//! different components (see `passability.rs`) give [`NoPathReason::Unreachable`] before
-//! any search.
+//! checks, and `h` comes from coordinates (one division per expansion, none per move).
+//! Start and goal in different components (see `passability.rs`) give
+//! [`NoPathReason::Unreachable`] before any search.
 
 use super::open_list::{Open, OpenList};
 use super::passability::{DIAGONAL, DIAGONAL_MOVES, MOVES, PassabilityGrid, STRAIGHT};
