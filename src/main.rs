@@ -139,7 +139,7 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     set_threads(args.threads)?;
     let timing = ScanTiming {
         time_offset_s: args.lidar_offset,
-        spread_period_s: args.scan_period.unwrap_or(ScanTiming::AUTO),
+        spread_period_s: args.scan_period,
     };
     let seed = args.seed.unwrap_or(1);
     let (stream, start, seed, recorded_stack) = match log_format(&args.log)? {
@@ -244,6 +244,17 @@ fn replay(args: ReplayArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `--scan-period`: seconds, or `auto`.
+fn parse_scan_period(s: &str) -> Result<f64, String> {
+    if s == "auto" {
+        return Ok(botlab::replay::stream::ScanTiming::AUTO);
+    }
+    match s.parse::<f64>() {
+        Ok(p) if p >= 0.0 => Ok(p),
+        _ => Err(format!("`{s}` is not a period in seconds >= 0 nor `auto`")),
+    }
+}
+
 /// The kinds of log `botlab replay` reads.
 enum LogFormat {
     /// A course LCM event log (starts with the LCM sync word).
@@ -341,9 +352,9 @@ struct ReplayArgs {
     #[arg(long)]
     synthetic_odometry: Option<u64>,
     /// Spread single-stamp scans over this period, s, the turn ending at its stamp
-    /// (0: keep the stamps; default: the median interval between scans).
-    #[arg(long)]
-    scan_period: Option<f64>,
+    /// (`auto`: the median interval between scans; 0: keep the stamps).
+    #[arg(long, default_value = "0", value_parser = parse_scan_period)]
+    scan_period: f64,
     /// Model set.
     #[arg(long, value_enum, default_value_t)]
     models: Models,

@@ -33,8 +33,7 @@ fn run(timing: ScanTiming, name: &str) -> ReplayMetrics {
 
 #[test]
 fn drive_square_slam_with_the_defaults_meets_the_targets_against_the_retimed_reference() {
-    // Act: the defaults (stamps as recorded, each turn's beams de-skewed over the scan
-    // period, which the log's stamps give).
+    // Act: the defaults (stamps as recorded).
     let m = run(ScanTiming::default(), "replay_drive_square");
     // Assert: every scan used; dead reckoning as the course measured it.
     assert_eq!(m.scans, 305);

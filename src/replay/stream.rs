@@ -29,10 +29,10 @@ pub struct ScanTiming {
     pub time_offset_s: f64,
     /// When the log stamps all beams of a turn at (nearly) one time, spread them over
     /// this period, in the order measured, the turn ending at the stamp (0: keep the
-    /// stamps; [`ScanTiming::AUTO`]: the median interval between consecutive scans).
-    /// Default `AUTO`: the course's RPLidar driver publishes a turn when it ends and
-    /// stamps every beam with that time, so a turn taken while the robot turns is
-    /// skewed unless its beams are de-skewed with odometry over the turn.
+    /// stamps; [`ScanTiming::AUTO`]: the median interval between consecutive scans,
+    /// for drivers that stamp a turn when it ends, as the course's does). Default 0:
+    /// on the drive-square log, de-skewing over the scan period measured slightly worse
+    /// (0.0259 / 0.126 m against 0.0254 / 0.119 m over seeds 1-3, re-timed reference).
     pub spread_period_s: f64,
 }
 
@@ -40,7 +40,7 @@ impl Default for ScanTiming {
     fn default() -> Self {
         Self {
             time_offset_s: 0.0,
-            spread_period_s: Self::AUTO,
+            spread_period_s: 0.0,
         }
     }
 }
@@ -250,7 +250,11 @@ mod tests {
             beams: vec![],
         };
         let scans: Vec<Scan> = [0.0, 0.07, 0.15, 0.22].map(scan).to_vec();
-        let t = ScanTiming::default().resolved(&scans);
+        let auto = ScanTiming {
+            time_offset_s: 0.0,
+            spread_period_s: ScanTiming::AUTO,
+        };
+        let t = auto.resolved(&scans);
         assert!((t.spread_period_s - 0.07).abs() < 1e-9, "{t:?}");
         // A given period is kept; one scan has no interval.
         let fixed = ScanTiming {
