@@ -8,6 +8,7 @@ pub mod config;
 pub mod control;
 pub mod exploration;
 pub mod geometry;
+pub mod hardware;
 pub mod localization;
 pub mod mapping;
 pub mod output;
