@@ -143,18 +143,9 @@ impl StackConfig {
     /// Reads and checks a stack configuration file (RON); errors name the file, line
     /// and field.
     pub fn load(path: &std::path::Path) -> Result<Self, crate::scenario::ScenarioError> {
-        use crate::scenario::ScenarioError;
+        use crate::scenario::{ScenarioError, parse_ron, read_config_text};
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            file: file.clone(),
-            source,
-        })?;
-        let c: Self = ron::from_str(&text).map_err(|e| ScenarioError::Parse {
-            file: file.clone(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
+        let c: Self = parse_ron(&read_config_text(path)?, &file)?;
         c.validate().map_err(|message| ScenarioError::Invalid {
             file,
             field: "stack".into(),

@@ -16,6 +16,7 @@ pub mod planning;
 pub mod replay;
 pub mod run;
 pub mod run_replay;
+pub mod run_robot;
 pub mod scenario;
 pub mod schedule;
 pub mod sensor;

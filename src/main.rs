@@ -93,6 +93,10 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Drives the real MBot: the control board and the RPLidar over serial, the stack at
+    /// 10 Hz on the wall clock, every received message recorded to an LCM log (replay
+    /// it with `botlab replay LOG`). Ctrl-C or SIGTERM stops the robot, then exits.
+    Robot(RobotArgs),
     /// Scores a TUM trajectory with the Kümmerle et al. relations metric.
     Relations {
         /// The trajectory (TUM rows).
@@ -348,6 +352,114 @@ struct ReplayArgs {
     quiet: bool,
 }
 
+/// The task of `botlab robot`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum RobotTaskArg {
+    /// Frontier exploration with SLAM, then back to the start.
+    Explore,
+    /// The config's Looper laps (SLAM; localization on `--map` if given).
+    Looper,
+    /// Localize on `--map` and stay put until stopped.
+    Localize,
+}
+
+/// Arguments of `botlab robot`.
+#[derive(clap::Args, Debug)]
+struct RobotArgs {
+    /// The robot config (RON; see assets/robot/mbot_classic.ron).
+    config: PathBuf,
+    /// What to do.
+    #[arg(long, value_enum, default_value = "looper")]
+    task: RobotTaskArg,
+    /// A course .map to localize on.
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// The LCM log of everything received (default out/robot/robot.log).
+    #[arg(long)]
+    log: Option<PathBuf>,
+    /// Output directory for the trajectories and map (default out/robot).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+}
+
+/// `botlab robot`.
+fn robot(args: RobotArgs) -> Result<ExitCode> {
+    use botlab::hardware::config::HardwareConfig;
+    use botlab::hardware::ports::Shared;
+    use botlab::run_robot::{RobotOptions, RobotTask, run_robot};
+    let cfg = HardwareConfig::load(&args.config)?;
+    let out = args.out.unwrap_or_else(|| PathBuf::from("out/robot"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let log = args.log.unwrap_or_else(|| out.join("robot.log"));
+    let map = args
+        .map
+        .as_deref()
+        .map(botlab::mapping::map_file::read_map)
+        .transpose()?;
+    let shared = Shared::default();
+    // Ctrl-C and SIGTERM only raise the stop flag: the run loop and the serial threads
+    // then stop the robot, close the log, and the program exits normally.
+    let safety = shared.safety.clone();
+    ctrlc::set_handler(move || {
+        eprintln!("stopping the robot");
+        safety
+            .stop
+            .store(true, std::sync::atomic::Ordering::Release);
+    })
+    .context("installing the Ctrl-C / SIGTERM handler")?;
+    let opts = RobotOptions {
+        task: match args.task {
+            RobotTaskArg::Explore => RobotTask::Explore,
+            RobotTaskArg::Looper => RobotTask::Looper,
+            RobotTaskArg::Localize => RobotTask::Localize,
+        },
+        map,
+        log: log.clone(),
+        max_duration_s: args.duration,
+    };
+    let (app, report) = run_robot(&cfg, &opts, shared)?;
+    botlab::run::write_outputs(&app, &out)
+        .with_context(|| format!("writing outputs to {}", out.display()))?;
+    let c = &report.counters;
+    println!(
+        "{} ticks in {:.1} s ({} overran, longest {:.0} ms); task {:?}",
+        report.ticks,
+        report.wall_time_s,
+        report.overruns,
+        report.longest_tick_s * 1e3,
+        report.mission_status
+    );
+    println!(
+        "board: {} packets, {} bad headers, {} bad checksums, {} bad messages; {} timesyncs and {} commands sent; watchdog held the robot {} times",
+        c.board_frames,
+        c.board_bad_headers,
+        c.board_bad_checksums,
+        c.board_bad_messages,
+        c.timesyncs_sent,
+        c.commands_sent,
+        c.holds
+    );
+    println!(
+        "lidar: {} samples, {} failed the check bits, {} implausible; {} turns ({} dropped), {} restarts",
+        c.lidar_samples,
+        c.lidar_bad_samples,
+        c.lidar_implausible_samples,
+        c.scans,
+        c.dropped_turns,
+        c.lidar_restarts
+    );
+    let events: u64 = report.record.counts.values().sum();
+    println!("recorded {events} messages to {}", log.display());
+    if let Some(e) = &report.record.error {
+        eprintln!("warning: recording stopped: {e}");
+    }
+    println!("outputs in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Parses `X,Y`.
 fn parse_point(s: &str) -> Result<(f64, f64), String> {
     let (x, y) = s
@@ -514,6 +626,7 @@ fn main() -> ExitCode {
         }) => plan(&map, from, to, radius, no_wall_cost),
         Some(Command::AstarTest { dir, repeats }) => astar_test(&dir, repeats),
         Some(Command::Replay(args)) => replay(args),
+        Some(Command::Robot(args)) => robot(args),
         Some(Command::Bench {
             what: BenchKind::Particles,
             log,

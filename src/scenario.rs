@@ -158,26 +158,39 @@ pub enum ScenarioError {
     },
 }
 
+/// Reads a config file's text; the error names the file.
+pub fn read_config_text(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Parses RON text; the error names `file`, the line and the column.
+pub fn parse_ron<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &str,
+) -> Result<T, ScenarioError> {
+    ron::from_str(text).map_err(|e| ScenarioError::Parse {
+        file: file.to_string(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: e.code.to_string(),
+    })
+}
+
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let text = read_config_text(path)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::parse(&text, &file, base)
     }
 
     /// Parses and checks scenario text; `file` names it in errors.
     pub fn parse(text: &str, file: &str, base_dir: PathBuf) -> Result<Self, ScenarioError> {
-        let mut s: Scenario = ron::from_str(text).map_err(|e| ScenarioError::Parse {
-            file: file.to_string(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
+        let mut s: Scenario = parse_ron(text, file)?;
         s.base_dir = base_dir;
         s.validate()
             .map_err(|(field, message)| ScenarioError::Invalid {

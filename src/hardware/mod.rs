@@ -1,11 +1,22 @@
 //! The real robot as a source: the MBot control board and the RPLidar A1 over serial.
 //!
 //! Pure codecs (`mbot_frame`, `mbot_messages`, `rplidar`, `lidar_turns`,
-//! `encoder_odometry`) know no I/O and are unit-tested on the protocol document's
-//! vectors (`../shared/docs/hardware-protocols.md`).
+//! `encoder_odometry`, `safety`'s watchdog) know no I/O and are unit-tested on the
+//! protocol document's vectors (`../shared/docs/hardware-protocols.md`). One thread
+//! per serial port (`board_link`, `lidar_link`) talks to the devices and sends what it
+//! received to the schedule over a crossbeam channel; `plugin` adapts that to the
+//! `Sense` and `Actuate` stages; `recorder` writes every received message to an LCM
+//! log.
 
+pub mod board_link;
+pub mod config;
 pub mod encoder_odometry;
+pub mod lidar_link;
 pub mod lidar_turns;
 pub mod mbot_frame;
 pub mod mbot_messages;
+pub mod plugin;
+pub mod ports;
+pub mod recorder;
 pub mod rplidar;
+pub mod safety;

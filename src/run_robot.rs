@@ -1,0 +1,227 @@
+//! Driving the real robot (`botlab robot`): start the serial threads and the recorder,
+//! build the same app as a simulated run with the hardware source, and tick it at
+//! 10 Hz on the wall clock (the one place that follows it) until the task is done, the
+//! time is up or a stop is asked for; then stop the robot and close the log.
+//!
+//! A tick that takes longer than its period is counted and reported; the next tick then
+//! starts at once and the schedule does not try to catch up (no bursts of ticks).
+//! Whatever ends the run (task done, Ctrl-C, an error, a panic) goes through
+//! [`Threads`]'s drop, which sets the stop flag and waits for the threads: the board
+//! thread's last write is a zero velocity, the lidar's a STOP with the motor off.
+
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use bevy_app::App;
+use bevy_ecs::schedule::LogLevel;
+
+use crate::app::{Mode, StackSetup, TickClock, build_app};
+use crate::control::plugin::{Mission, MissionStatus};
+use crate::exploration::Explorer;
+use crate::exploration::plugin::Exploration;
+use crate::hardware::board_link::run_board;
+use crate::hardware::config::HardwareConfig;
+use crate::hardware::lidar_link::run_lidar;
+use crate::hardware::plugin::{HardwarePlugin, HardwareStatus};
+use crate::hardware::ports::{LinkContext, LinkCounters, Shared, spawn_link};
+use crate::hardware::recorder::{RecordSummary, Recorder};
+use crate::mapping::OccupancyGrid;
+use crate::run::task_finished;
+use crate::scenario::Task;
+use crate::schedule::{TICK_PERIOD_S, Tick};
+
+/// What the robot does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RobotTask {
+    /// Frontier exploration with SLAM, then home.
+    Explore,
+    /// The config's Looper laps, with SLAM (or localization with a map).
+    Looper,
+    /// Localize on the map and stay put (until stopped).
+    Localize,
+}
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RobotOptions {
+    /// The task.
+    pub task: RobotTask,
+    /// A map (required for `Localize`; with `Looper`, localizes on it instead of SLAM).
+    pub map: Option<OccupancyGrid>,
+    /// The LCM log of everything received.
+    pub log: PathBuf,
+    /// Stop after this long, s (`None`: when the task is done or on a stop signal).
+    pub max_duration_s: Option<f64>,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct RobotReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that took longer than the period.
+    pub overruns: u64,
+    /// The longest tick, s.
+    pub longest_tick_s: f64,
+    /// The mission's end state.
+    pub mission_status: MissionStatus,
+    /// The links' counters.
+    pub counters: LinkCounters,
+    /// What was recorded.
+    pub record: RecordSummary,
+    /// Wall time of the run, s.
+    pub wall_time_s: f64,
+}
+
+/// The serial threads; dropping this stops the robot and waits for them.
+struct Threads {
+    shared: Shared,
+    handles: Vec<JoinHandle<()>>,
+}
+
+impl Drop for Threads {
+    fn drop(&mut self) {
+        self.shared.safety.stop.store(true, Ordering::Release);
+        for h in self.handles.drain(..) {
+            let _ = h.join();
+        }
+    }
+}
+
+/// Runs the robot until the task is done, `max_duration_s`, or `shared`'s stop flag
+/// (set it from a signal handler). Returns the app (for outputs) and the report.
+pub fn run_robot(
+    cfg: &HardwareConfig,
+    opts: &RobotOptions,
+    shared: Shared,
+) -> Result<(App, RobotReport)> {
+    let mut stack = cfg.stack.clone();
+    match (opts.task, &opts.map) {
+        (RobotTask::Localize, None) => anyhow::bail!("--task localize needs --map FILE"),
+        (RobotTask::Explore, Some(_)) => {
+            anyhow::bail!("--task explore builds its own map: drop --map")
+        }
+        (RobotTask::Localize | RobotTask::Looper, Some(_)) => stack.mode = Mode::Localization,
+        _ => {}
+    }
+    stack
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .context("stack")?;
+    let recorder = Recorder::start(&opts.log, Duration::from_secs_f64(cfg.log_flush_period_s))
+        .with_context(|| format!("creating the log {}", opts.log.display()))?;
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let mut threads = Threads {
+        shared: shared.clone(),
+        handles: Vec::new(),
+    };
+    let ctx = LinkContext {
+        cfg: cfg.clone(),
+        shared: shared.clone(),
+        events: tx,
+        log: recorder.tx.clone(),
+    };
+    threads
+        .handles
+        .push(spawn_link("mbot-board", ctx.clone(), run_board)?);
+    threads.handles.push(spawn_link("rplidar", ctx, run_lidar)?);
+    let setup = StackSetup {
+        config: stack,
+        start: cfg.start,
+        seed: cfg.seed,
+        prior_map: opts.map.clone(),
+    };
+    let mut app = build_app(
+        setup,
+        HardwarePlugin::new(rx, shared.clone()),
+        LogLevel::Warn,
+    );
+    let waypoints = match opts.task {
+        RobotTask::Looper => Task::Looper {
+            laps: cfg.looper.laps,
+            side_m: cfg.looper.side_m,
+        }
+        .waypoints(&cfg.start),
+        _ => Vec::new(),
+    };
+    app.world_mut().insert_resource(Mission::new(waypoints));
+    if opts.task == RobotTask::Explore {
+        app.world_mut()
+            .insert_resource(Exploration(Some(Explorer::new(cfg.start))));
+    }
+    let period = Duration::from_secs_f64(TICK_PERIOD_S);
+    let started = Instant::now();
+    let mut next = started + period;
+    let (mut ticks, mut overruns, mut longest, mut settle) = (0u64, 0u64, 0.0f64, 10u32);
+    loop {
+        if shared.safety.stopping() {
+            break;
+        }
+        if opts
+            .max_duration_s
+            .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
+        {
+            break;
+        }
+        if opts.task != RobotTask::Localize && task_finished(&app) {
+            // A second of zero commands before stopping, as a simulated run settles.
+            if settle == 0 {
+                break;
+            }
+            settle -= 1;
+        }
+        let tick_start = Instant::now();
+        {
+            let mut clock = app.world_mut().resource_mut::<TickClock>();
+            clock.tick += 1;
+            clock.time_s = started.elapsed().as_secs_f64();
+        }
+        app.world_mut().run_schedule(Tick);
+        ticks += 1;
+        for (device, up, msg) in app
+            .world_mut()
+            .resource_mut::<HardwareStatus>()
+            .changes
+            .drain(..)
+        {
+            match up {
+                true => eprintln!("{device:?} port open"),
+                false => eprintln!("{device:?} port down: {msg} (robot held still; retrying)"),
+            }
+        }
+        let took = tick_start.elapsed();
+        longest = longest.max(took.as_secs_f64());
+        if took > period {
+            overruns += 1;
+            if overruns <= 10 || overruns % 100 == 0 {
+                eprintln!(
+                    "tick {ticks} overran: {:.0} ms for a {:.0} ms period ({overruns} so far)",
+                    took.as_secs_f64() * 1e3,
+                    period.as_secs_f64() * 1e3
+                );
+            }
+        }
+        let now = Instant::now();
+        if next > now {
+            std::thread::sleep(next - now);
+            next += period;
+        } else {
+            next = now + period;
+        }
+    }
+    drop(threads);
+    let record = recorder.finish();
+    let report = RobotReport {
+        ticks,
+        overruns,
+        longest_tick_s: longest,
+        mission_status: app.world().resource::<Mission>().status,
+        counters: shared.counters(),
+        record,
+        wall_time_s: started.elapsed().as_secs_f64(),
+    };
+    Ok((app, report))
+}
