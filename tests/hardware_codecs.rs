@@ -4,7 +4,8 @@
 
 use botlab::hardware::mbot_frame::{Frame, FrameDecoder};
 use botlab::hardware::mbot_messages::{BoardMessage, MotorVel, Pose2D, Topic, Twist2D};
-use botlab::hardware::rplidar::{Descriptor, LidarDecoder, LidarEvent, Sample};
+use botlab::hardware::rplidar::{Descriptor, Sample};
+use botlab::hardware::rplidar_stream::{LidarDecoder, LidarEvent};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 

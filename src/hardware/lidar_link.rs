@@ -17,7 +17,8 @@ use super::ports::{
     sleep_unless_stopped,
 };
 use super::recorder::LogItem;
-use super::rplidar::{LidarDecoder, LidarEvent, Request};
+use super::rplidar::Request;
+use super::rplidar_stream::{LidarDecoder, LidarEvent};
 use super::safety::now_us;
 use crate::replay::lcm_codec::LcmMessage;
 use crate::replay::lcm_lidar::LidarMsg;

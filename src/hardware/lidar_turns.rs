@@ -10,7 +10,8 @@
 //! Turns: a turn starts where the angle wraps (from near 360° to near 0°). The S flag
 //! is not trusted: it has only the two check bits behind it, and one corrupt byte
 //! would cut a turn in two. A sample whose angle is more than [`MAX_STEP_DEG`] ahead
-//! of the previous one is implausible (corrupt) and dropped; after
+//! of the previous one is implausible (corrupt) and dropped; one a little behind it
+//! shows that the previous one was corrupt (a little ahead), and replaces it; after
 //! [`RESYNC_AFTER`] such in a row the lidar really jumped (a restart), and the
 //! assembler starts over from there.
 //!
@@ -81,7 +82,13 @@ impl TurnAssembler {
         let angle = s.angle_deg();
         let mut wrapped = false;
         if let Some(prev) = self.prev_angle_deg {
-            if (angle - prev).rem_euclid(360.0) > MAX_STEP_DEG {
+            let step = (angle - prev).rem_euclid(360.0);
+            if 360.0 - step <= MAX_STEP_DEG {
+                // A small step back: the previous sample was the corrupt one (slightly
+                // ahead); it is replaced by this one.
+                self.implausible_samples += 1;
+                self.samples.pop();
+            } else if step > MAX_STEP_DEG {
                 self.implausible_samples += 1;
                 // A run counts only samples that follow each other plausibly: random
                 // garbage (a misaligned read) does not look like a jump.
@@ -207,11 +214,22 @@ mod tests {
         let scan = a.push(sample(0.0, 1000.0), 0.2).expect("one whole turn");
         assert_eq!(scan.beams.len(), 36);
         assert_eq!(a.implausible_samples, 1);
+        // A corrupt sample a little ahead (25° among 10° steps) is replaced by the next.
+        a.push(sample(10.0, 1000.0), 0.203);
+        a.push(sample(35.0, 1000.0), 0.206);
+        a.push(sample(20.0, 1000.0), 0.209);
+        for i in 3..36 {
+            a.push(sample(10.0 * i as f64, 1000.0), 0.2 + 0.003 * i as f64);
+        }
+        let scan = a.push(sample(0.0, 1000.0), 0.3).expect("the turn goes on");
+        assert_eq!(scan.beams.len(), 36);
+        assert_eq!(scan.beams[2].angle_rad, (-20f64).to_radians() as f32);
+        assert_eq!(a.implausible_samples, 2);
         // A real jump (three implausible samples in a row) restarts the assembly.
         for k in 0..3 {
             a.push(sample(200.0 + k as f64, 1000.0), 0.21);
         }
-        assert_eq!(a.implausible_samples, 4);
+        assert_eq!(a.implausible_samples, 5);
         assert_eq!(a.dropped_turns, 1, "the turn in progress was lost");
         assert!(a.push(sample(205.0, 1000.0), 0.22).is_none());
         // Scattered garbage angles never add up to a jump.
@@ -226,7 +244,7 @@ mod tests {
             a.push(sample(207.0, 1000.0), 0.24).is_none(),
             "205 still the reference"
         );
-        assert_eq!(a.implausible_samples, 9);
+        assert_eq!(a.implausible_samples, 10);
     }
 
     #[test]

@@ -1,0 +1,378 @@
+//! A fake MBot control board on a pseudo-terminal, behaving as the protocol document
+//! (§1.5) says the LCM-era firmware does:
+//! - nothing is published before the first MBOT_TIMESYNC;
+//! - after more than 1 s without one, the motors stop and publishing stops until the
+//!   next (commands do not feed this watchdog);
+//! - the last command is latched (body velocity, per-wheel velocity or PWM), passed
+//!   through a first-order filter of 4 loop periods, and drives the world's robot;
+//! - every loop it publishes, in order, MBOT_ENCODERS, MBOT_ODOMETRY, MBOT_IMU,
+//!   MBOT_VEL, MBOT_MOTOR_VEL, MBOT_ANALOG_IN, MBOT_MOTOR_PWM, stamped
+//!   `utime = last timesync + time since it`;
+//! - MBOT_ODOMETRY_RESET sets the published pose.
+//!
+//! Test controls: a fraction of outgoing packets can be corrupted (one random byte
+//! XORed), and the port can be unplugged for a while (the firmware keeps running).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::pty::PtyDevice;
+use super::world::WorldHandle;
+use crate::geometry::Pose2;
+use crate::hardware::mbot_frame::{Frame, FrameDecoder};
+use crate::hardware::mbot_messages::{
+    Analog, BoardMessage, Encoders, Imu, MotorPwm, MotorVel, Pose2D, Twist2D,
+};
+use crate::hardware::safety::now_us;
+use crate::sensor::VelocityCommand;
+
+/// What the fake board saw and did, for the tests.
+#[derive(Clone, Debug, Default)]
+pub struct BoardLog {
+    /// Unix times (s) of the timesyncs received.
+    pub timesyncs: Vec<f64>,
+    /// Velocity commands received: Unix time (s), vx, wz.
+    pub commands: Vec<(f64, f64, f64)>,
+    /// Packets published.
+    pub published: u64,
+    /// Packets published before any timesync (must stay 0).
+    pub published_before_timesync: u64,
+    /// Packets corrupted on purpose.
+    pub corrupted: u64,
+    /// Times the firmware watchdog stopped the motors.
+    pub motor_timeouts: u64,
+    /// Unix times (s) the port was plugged in.
+    pub plugs: Vec<f64>,
+}
+
+/// Test controls and the log.
+#[derive(Debug, Default)]
+pub struct BoardControl {
+    stop: AtomicBool,
+    /// Fraction of outgoing packets to corrupt, 0..1.
+    pub corrupt_fraction: Mutex<f64>,
+    unplug_for: Mutex<Option<Duration>>,
+    /// What happened.
+    pub log: Mutex<BoardLog>,
+}
+
+impl BoardControl {
+    /// Unplugs the port for `d`, then plugs it in again (a new pseudo-terminal).
+    pub fn unplug_for(&self, d: Duration) {
+        *self.unplug_for.lock().unwrap_or_else(|e| e.into_inner()) = Some(d);
+    }
+
+    /// A copy of the log.
+    pub fn log(&self) -> BoardLog {
+        self.log.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    fn with_log(&self, f: impl FnOnce(&mut BoardLog)) {
+        f(&mut self.log.lock().unwrap_or_else(|e| e.into_inner()));
+    }
+}
+
+/// The running fake board.
+pub struct FakeBoard {
+    /// Controls and log.
+    pub control: Arc<BoardControl>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl FakeBoard {
+    /// Plugs a board in at `link`, publishing at `loop_hz`, driving `world`.
+    pub fn start(
+        link: std::path::PathBuf,
+        loop_hz: f64,
+        world: WorldHandle,
+        seed: u64,
+    ) -> std::io::Result<Self> {
+        let control = Arc::new(BoardControl::default());
+        let port = PtyDevice::plug(&link)?;
+        control.with_log(|l| l.plugs.push(now_us() as f64 * 1e-6));
+        let c = control.clone();
+        let handle = std::thread::Builder::new()
+            .name("fake-board".into())
+            .spawn(move || Firmware::new(world, loop_hz, seed).run(port, &link, &c))?;
+        Ok(Self {
+            control,
+            handle: Some(handle),
+        })
+    }
+}
+
+impl Drop for FakeBoard {
+    fn drop(&mut self) {
+        self.control.stop.store(true, Ordering::Release);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// The latched command.
+#[derive(Clone, Copy, Debug)]
+enum Latched {
+    Body(VelocityCommand),
+    /// Wheel speeds in each motor's frame (right mirrored), rad/s.
+    Wheels([f64; 2]),
+    /// Duties −1..1, as a fraction of the top wheel speed.
+    Pwm([f64; 2]),
+}
+
+struct Firmware {
+    world: WorldHandle,
+    period: Duration,
+    rng: Xoshiro256PlusPlus,
+    /// Pi time − board time, µs, from the last timesync.
+    offset_us: i64,
+    booted: Instant,
+    last_timesync: Option<Instant>,
+    latched: Latched,
+    applied: VelocityCommand,
+    odometry_origin: (Pose2, Pose2),
+    last_ticks: [i64; 2],
+    last_loop_us: i64,
+}
+
+impl Firmware {
+    fn new(world: WorldHandle, loop_hz: f64, seed: u64) -> Self {
+        Self {
+            world,
+            period: Duration::from_secs_f64(1.0 / loop_hz),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            offset_us: 0,
+            booted: Instant::now(),
+            last_timesync: None,
+            latched: Latched::Body(VelocityCommand::default()),
+            applied: VelocityCommand::default(),
+            odometry_origin: (Pose2::default(), Pose2::default()),
+            last_ticks: [0; 2],
+            last_loop_us: 0,
+        }
+    }
+
+    fn board_us(&self) -> i64 {
+        self.booted.elapsed().as_micros() as i64
+    }
+
+    fn run(mut self, port: PtyDevice, link: &std::path::Path, control: &BoardControl) {
+        let mut port = Some(port);
+        let mut replug_at: Option<Instant> = None;
+        let mut decoder = FrameDecoder::new();
+        let mut frames: Vec<Frame> = Vec::new();
+        let mut buf = [0u8; 512];
+        let mut next_loop = Instant::now();
+        while !control.stop.load(Ordering::Acquire) {
+            if let Some(d) = control
+                .unplug_for
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take()
+                && let Some(p) = port.take()
+            {
+                p.unplug(link);
+                replug_at = Some(Instant::now() + d);
+                decoder = FrameDecoder::new();
+            }
+            if replug_at.is_some_and(|t| Instant::now() >= t) {
+                if let Ok(p) = PtyDevice::plug(link) {
+                    port = Some(p);
+                    control.with_log(|l| l.plugs.push(now_us() as f64 * 1e-6));
+                }
+                replug_at = None;
+            }
+            match &mut port {
+                Some(p) => {
+                    let n = p.read_some(&mut buf);
+                    decoder.push(&buf[..n], &mut frames);
+                    for f in frames.drain(..) {
+                        self.receive(&f, control);
+                    }
+                }
+                None => std::thread::sleep(Duration::from_millis(2)),
+            }
+            if Instant::now() >= next_loop {
+                next_loop += self.period;
+                let packets = self.control_loop(control);
+                if let Some(p) = &mut port
+                    && !packets.is_empty()
+                {
+                    let frac = *control
+                        .corrupt_fraction
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner());
+                    let mut out = Vec::new();
+                    for mut pkt in packets {
+                        if frac > 0.0 && self.rng.random::<f64>() < frac {
+                            let i = self.rng.random_range(0..pkt.len());
+                            pkt[i] ^= self.rng.random_range(1..=255u8);
+                            control.with_log(|l| l.corrupted += 1);
+                        }
+                        out.extend(pkt);
+                    }
+                    p.write(&out);
+                }
+            }
+        }
+        if let Some(p) = port {
+            p.unplug(link);
+        }
+    }
+
+    fn receive(&mut self, f: &Frame, control: &BoardControl) {
+        let Ok(msg) = BoardMessage::decode(f.topic, &f.payload) else {
+            return;
+        };
+        let t = now_us() as f64 * 1e-6;
+        match msg {
+            BoardMessage::Timesync { utime } => {
+                self.offset_us = utime - self.board_us();
+                self.last_timesync = Some(Instant::now());
+                control.with_log(|l| l.timesyncs.push(t));
+            }
+            BoardMessage::VelCmd(v) => {
+                self.latched = Latched::Body(VelocityCommand {
+                    linear_mps: f64::from(v.vx),
+                    angular_radps: f64::from(v.wz),
+                });
+                control.with_log(|l| l.commands.push((t, f64::from(v.vx), f64::from(v.wz))));
+            }
+            BoardMessage::MotorVelCmd(m) => {
+                self.latched =
+                    Latched::Wheels([f64::from(m.velocity[0]), f64::from(m.velocity[1])]);
+            }
+            BoardMessage::MotorPwmCmd(m) => {
+                self.latched = Latched::Pwm([f64::from(m.pwm[0]), f64::from(m.pwm[1])]);
+            }
+            BoardMessage::OdometryReset(p) => {
+                let odo = self.world.lock().odometry();
+                let reset = Pose2::new(f64::from(p.x), f64::from(p.y), f64::from(p.theta));
+                self.odometry_origin = (odo, reset);
+            }
+            BoardMessage::EncodersReset(e) => {
+                let mut w = self.world.lock();
+                w.ticks = [e.ticks[0] as f64, e.ticks[1] as f64];
+            }
+            _ => {}
+        }
+    }
+
+    /// The latched command as a body velocity (the Classic's kinematics, §1.5).
+    fn target(&self, r: f64, b: f64, max_wheel: f64) -> VelocityCommand {
+        let from_wheels = |l: f64, rr: f64| VelocityCommand {
+            linear_mps: r * (l - rr) / 2.0,
+            angular_radps: r * (-l - rr) / (2.0 * b),
+        };
+        match self.latched {
+            Latched::Body(c) => c,
+            Latched::Wheels([l, rr]) => from_wheels(l, rr),
+            Latched::Pwm([l, rr]) => from_wheels(l * max_wheel, rr * max_wheel),
+        }
+    }
+
+    /// One firmware loop: the watchdog, the filter, the world's wheels, and the
+    /// packets to publish (none without comms).
+    fn control_loop(&mut self, control: &BoardControl) -> Vec<Vec<u8>> {
+        let comms_ok = self
+            .last_timesync
+            .is_some_and(|t| t.elapsed() <= Duration::from_secs(1));
+        let mut w = self.world.lock();
+        let robot = *w.robot();
+        if !comms_ok {
+            if self.applied != VelocityCommand::default() || w.command != VelocityCommand::default()
+            {
+                control.with_log(|l| l.motor_timeouts += 1);
+            }
+            self.applied = VelocityCommand::default();
+            w.command = self.applied;
+            return Vec::new();
+        }
+        let target = self.target(
+            robot.wheel_radius_m,
+            robot.base_radius_m,
+            robot.max_wheel_speed_radps(),
+        );
+        // First-order low-pass, time constant 4 loop periods.
+        let a = 1.0 / 5.0;
+        self.applied.linear_mps += a * (target.linear_mps - self.applied.linear_mps);
+        self.applied.angular_radps += a * (target.angular_radps - self.applied.angular_radps);
+        w.command = self.applied;
+        let utime = self.board_us() + self.offset_us;
+        let (origin, reset) = self.odometry_origin;
+        let pose = reset.compose(&origin.relative(&w.odometry()));
+        let ticks = [w.ticks[0].round() as i64, w.ticks[1].round() as i64];
+        drop(w);
+        let speeds = robot.wheel_speeds(&self.applied);
+        let (wl, wr) = (speeds.left_radps, -speeds.right_radps);
+        let top = robot.max_wheel_speed_radps();
+        let dt = if self.last_loop_us == 0 {
+            0
+        } else {
+            utime - self.last_loop_us
+        };
+        self.last_loop_us = utime;
+        let delta = [ticks[0] - self.last_ticks[0], ticks[1] - self.last_ticks[1]];
+        self.last_ticks = ticks;
+        let twist = Twist2D {
+            utime,
+            vx: self.applied.linear_mps as f32,
+            vy: 0.0,
+            wz: self.applied.angular_radps as f32,
+        };
+        let battery = 11.1f32;
+        let msgs = [
+            BoardMessage::Encoders(Encoders {
+                utime,
+                ticks: [ticks[0], ticks[1], 0],
+                delta_ticks: [delta[0] as i32, delta[1] as i32, 0],
+                delta_time: dt as i32,
+            }),
+            BoardMessage::Odometry(Pose2D {
+                utime,
+                x: pose.x as f32,
+                y: pose.y as f32,
+                theta: pose.theta as f32,
+            }),
+            BoardMessage::Imu(Imu {
+                utime,
+                gyro: [0.0, 0.0, twist.wz],
+                accel: [0.0, 0.0, 9.81],
+                angles_rpy: [0.0, 0.0, pose.theta as f32],
+                angles_quat: [
+                    (pose.theta / 2.0).cos() as f32,
+                    0.0,
+                    0.0,
+                    (pose.theta / 2.0).sin() as f32,
+                ],
+                ..Default::default()
+            }),
+            BoardMessage::Vel(twist),
+            BoardMessage::MotorVel(MotorVel {
+                utime,
+                velocity: [wl as f32, wr as f32, 0.0],
+            }),
+            BoardMessage::AnalogIn(Analog {
+                utime,
+                raw: [0, 0, 0, (battery / 5.0 / 3.0 * 4096.0) as i16],
+                volts: [0.0, 0.0, 0.0, battery],
+            }),
+            BoardMessage::MotorPwm(MotorPwm {
+                utime,
+                pwm: [(wl / top) as f32, (wr / top) as f32, 0.0],
+            }),
+        ];
+        control.with_log(|l| {
+            l.published += msgs.len() as u64;
+            if l.timesyncs.is_empty() {
+                l.published_before_timesync += msgs.len() as u64;
+            }
+        });
+        msgs.iter().map(BoardMessage::encode_frame).collect()
+    }
+}

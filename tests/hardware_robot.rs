@@ -1,0 +1,370 @@
+//! Issue 6: `botlab robot`'s code path (`run_robot`, the same function the command
+//! calls) against a fake control board and a fake RPLidar on pseudo-terminals, driven
+//! by the simulator's world: the Looper end to end, and the faults (silent lidar,
+//! board port unplugged, corrupt packets). Everything runs on the wall clock.
+
+mod common;
+
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use botlab::geometry::{Pose2, StampedPose};
+use botlab::hardware::fake::{FakeRig, RigConfig};
+use botlab::hardware::ports::Shared;
+use botlab::hardware::recorder::RecordSummary;
+use botlab::mapping::map_file::read_map;
+use botlab::output::metrics::error_stats;
+use botlab::output::record::RunRecord;
+use botlab::replay::stream::{ScanTiming, SensorStream};
+use botlab::run_robot::{RobotOptions, RobotReport, RobotTask, run_robot};
+use botlab::sim::lidar_sim::LidarConfig;
+use botlab::sim::world::World;
+
+fn rig_config(seed: u64) -> RigConfig {
+    let grid = read_map(&common::root().join("assets/hex_arena.map")).expect("hex arena");
+    RigConfig {
+        world: World::from_grid(grid),
+        start: Pose2::new(0.0, 0.0, 0.0),
+        robot: Default::default(),
+        odometry_noise: Default::default(),
+        lidar: LidarConfig {
+            beams_per_turn: 250,
+            scan_period_s: 0.1,
+            ..Default::default()
+        },
+        board_hz: 50.0,
+        seed,
+    }
+}
+
+/// Faster than the report's 0.1 m/s so that laps take seconds, not minutes; fewer
+/// particles, as the test shares two cores.
+fn robot_config(
+    rig: &FakeRig,
+    rc: &RigConfig,
+    laps: u32,
+) -> botlab::hardware::config::HardwareConfig {
+    let mut cfg = rig.robot_config(rc);
+    cfg.looper.laps = laps;
+    cfg.looper.side_m = 0.8;
+    cfg.stack.filter.particles = 300;
+    let c = &mut cfg.stack.controller;
+    (c.kt, c.kr, c.max_linear_mps, c.max_angular_radps) = (1.5, 2.0, 0.25, 1.2);
+    c.position_tolerance_m = 0.03;
+    cfg.validate().expect("valid config");
+    cfg
+}
+
+/// The estimate's position error against the fake's true track.
+fn localization_error(app: &bevy_app::App, truth: &[StampedPose]) -> (f64, f64, f64) {
+    let est = &app.world().resource::<RunRecord>().estimates;
+    let s = error_stats(est, truth);
+    let last = est.last().expect("estimates");
+    let true_last = botlab::geometry::interpolate_track(truth, last.t).expect("truth covers it");
+    (s.mean_m, s.max_m, last.pose.distance(&true_last))
+}
+
+fn print_report(name: &str, r: &RobotReport) {
+    eprintln!(
+        "{name}: {} ticks in {:.1} s, {} overruns (longest {:.0} ms), {:?}\n  {:?}\n  recorded {:?}",
+        r.ticks,
+        r.wall_time_s,
+        r.overruns,
+        r.longest_tick_s * 1e3,
+        r.mission_status,
+        r.counters,
+        r.record.counts
+    );
+}
+
+/// Replays the log as `botlab replay` reads it and checks every channel's count.
+fn assert_log_reads_back(record: &RecordSummary) {
+    assert_eq!(record.error, None);
+    let s = SensorStream::from_lcm(&record.path, "TRUE_POSE", &ScanTiming::default())
+        .expect("log replays");
+    assert!(s.damage.is_empty(), "{:?}", s.damage);
+    let count = |c: &str| record.counts.get(c).copied().unwrap_or(0) as usize;
+    assert_eq!(s.scans.len() + s.short_scans, count("LIDAR"));
+    assert_eq!(s.odometry.len(), count("ODOMETRY"));
+    for (channel, n) in &record.counts {
+        if channel != "LIDAR" && channel != "ODOMETRY" {
+            assert_eq!(
+                s.skipped_channels.get(channel).copied(),
+                Some(*n as usize),
+                "{channel}"
+            );
+        }
+    }
+}
+
+#[test]
+fn looper_on_the_fake_robot_localizes_keeps_timesync_and_records_a_replayable_log() {
+    // Arrange: the fakes in the hex arena, the robot config pointing at them.
+    let rc = rig_config(11);
+    let rig = FakeRig::start("e2e", &rc).expect("fakes start");
+    let cfg = robot_config(&rig, &rc, 3);
+    let out = common::scratch("hardware_e2e");
+    let opts = RobotOptions {
+        task: RobotTask::Looper,
+        map: None,
+        log: out.join("robot.log"),
+        max_duration_s: Some(150.0),
+    };
+    // Act.
+    let (app, report) = run_robot(&cfg, &opts, Shared::default()).expect("run");
+    let truth = rig.world.truth();
+    let collisions = rig.world.lock().collisions();
+    let board = rig.board.control.log();
+    drop(rig);
+    print_report("e2e", &report);
+    // Assert: three laps, no collision, localized within 5 cm of the true pose.
+    assert_eq!(format!("{:?}", report.mission_status), "Completed");
+    assert_eq!(collisions, 0);
+    let (mean, max, last) = localization_error(&app, &truth);
+    eprintln!("e2e localization: mean {mean:.4} m, max {max:.4} m, final {last:.4} m");
+    assert!(mean <= 0.05, "mean error {mean:.4} m");
+    assert!(last <= 0.05, "final error {last:.4} m");
+    // Timesync kept coming at 10 Hz: never a gap the board's 1 s watchdog would see,
+    // nor one beyond 5 Hz; nothing was published before the first.
+    let gaps = board.timesyncs.windows(2).map(|w| w[1] - w[0]);
+    let worst = gaps.fold(0.0, f64::max);
+    let rate = board.timesyncs.len() as f64 / report.wall_time_s;
+    eprintln!(
+        "e2e timesync: {} at {rate:.1} Hz, worst gap {worst:.3} s",
+        board.timesyncs.len()
+    );
+    assert!(
+        worst <= 0.2 && rate >= 9.0,
+        "worst gap {worst} s, {rate} Hz"
+    );
+    assert_eq!(board.published_before_timesync, 0);
+    assert_eq!(board.motor_timeouts, 0);
+    assert_eq!(
+        report.counters.board_bad_checksums + report.counters.board_bad_headers,
+        0
+    );
+    // The last command the board got is a stop.
+    assert_eq!(board.commands.last().map(|c| (c.1, c.2)), Some((0.0, 0.0)));
+    // The log reads back with every channel's count, and `botlab replay` runs on it.
+    assert_log_reads_back(&report.record);
+    let lidar = report.record.counts["LIDAR"];
+    assert!(lidar as f64 >= 8.0 * report.wall_time_s, "{lidar} turns");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["replay", "--quiet", "--particles", "100", "--out"])
+        .arg(out.join("replay"))
+        .arg(&report.record.path)
+        .status()
+        .expect("botlab replay runs");
+    assert!(status.success());
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("replay/metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        metrics["scans"].as_u64().unwrap() + metrics["short_scans"].as_u64().unwrap(),
+        lidar
+    );
+}
+
+#[test]
+fn faults_silent_lidar_unplugged_board_and_corrupt_packets_stop_the_robot_and_recover() {
+    // Arrange: 10 % of the board's packets and of the lidar's samples corrupted.
+    let rc = rig_config(12);
+    let rig = FakeRig::start("faults", &rc).expect("fakes start");
+    *rig.board.control.corrupt_fraction.lock().unwrap() = 0.1;
+    *rig.lidar.control.corrupt_fraction.lock().unwrap() = 0.1;
+    let cfg = robot_config(&rig, &rc, 2);
+    let out = common::scratch("hardware_faults");
+    let opts = RobotOptions {
+        task: RobotTask::Looper,
+        map: None,
+        log: out.join("robot.log"),
+        max_duration_s: Some(45.0),
+    };
+    let shared = Shared::default();
+    let (board, lidar) = (rig.board.control.clone(), rig.lidar.control.clone());
+    let safety = shared.safety.clone();
+    // The fault script, on the wall clock, while the robot runs.
+    let script = std::thread::spawn(move || {
+        let moving = |b: &botlab::hardware::fake::board::BoardLog| {
+            b.commands.iter().any(|c| c.1 != 0.0 || c.2 != 0.0)
+        };
+        while !moving(&board.log()) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        std::thread::sleep(Duration::from_secs(4));
+        lidar.silent.store(true, Ordering::Release);
+        std::thread::sleep(Duration::from_millis(1500));
+        lidar.silent.store(false, Ordering::Release);
+        std::thread::sleep(Duration::from_secs(5));
+        board.unplug_for(Duration::from_millis(1000));
+        std::thread::sleep(Duration::from_secs(8));
+        safety.stop.store(true, Ordering::Release);
+    });
+    // Act.
+    let (app, report) = run_robot(&cfg, &opts, shared).expect("the run survives the faults");
+    script.join().unwrap();
+    let truth = rig.world.truth();
+    let (board, lidar) = (rig.board.control.log(), rig.lidar.control.log());
+    drop(rig);
+    print_report("faults", &report);
+    let c = &report.counters;
+    let is_zero = |c: &(f64, f64, f64)| c.1 == 0.0 && c.2 == 0.0;
+
+    // Silent lidar: the first zero command after the last sample came within 0.6 s,
+    // motion resumed once scans returned.
+    let (last_sample, first_again) = lidar.silences[0];
+    let zero_at = board
+        .commands
+        .iter()
+        .find(|c| c.0 > last_sample && is_zero(c))
+        .expect("a stop")
+        .0;
+    let was_moving = board
+        .commands
+        .iter()
+        .rev()
+        .find(|c| c.0 <= last_sample)
+        .is_some_and(|c| !is_zero(c));
+    let resumed_at = board
+        .commands
+        .iter()
+        .find(|c| c.0 > first_again && !is_zero(c))
+        .expect("moves again")
+        .0;
+    eprintln!(
+        "silent lidar: stop {:.3} s after the last sample, moving again {:.3} s after the first new one",
+        zero_at - last_sample,
+        resumed_at - first_again
+    );
+    assert!(
+        was_moving,
+        "the robot was moving when the lidar fell silent"
+    );
+    assert!(
+        zero_at - last_sample <= 0.6,
+        "stop after {:.3} s",
+        zero_at - last_sample
+    );
+    assert!(c.lidar_restarts >= 1, "the scan was restarted");
+
+    // Unplugged board: reopened, the new port's first command is a stop, then motion.
+    assert_eq!(board.plugs.len(), 2);
+    assert_eq!(c.board_opens, 2);
+    let replug = board.plugs[1];
+    let after: Vec<_> = board.commands.iter().filter(|c| c.0 >= replug).collect();
+    assert!(
+        is_zero(after[0]),
+        "first command after reopening: {:?}",
+        after[0]
+    );
+    assert!(
+        after.iter().any(|c| !is_zero(c)),
+        "moving again after the reopen"
+    );
+    eprintln!(
+        "unplugged board: reopened {:.3} s after it came back",
+        after[0].0 - replug
+    );
+
+    // Corrupt packets: counted and dropped, the run went on and still localized.
+    let dropped = c.board_bad_checksums + c.board_bad_headers;
+    eprintln!(
+        "corruption: board {} corrupted, {} candidates dropped, {} bad messages; lidar {} corrupted, {} positions failed the checks, {} implausible; {} of {} turns sent delivered, {} dropped",
+        board.corrupted,
+        dropped,
+        c.board_bad_messages,
+        lidar.corrupted,
+        c.lidar_bad_samples,
+        c.lidar_implausible_samples,
+        c.scans,
+        lidar.turns,
+        c.dropped_turns
+    );
+    assert!(board.corrupted > 100 && dropped >= board.corrupted * 9 / 10);
+    assert!(lidar.corrupted > 100 && c.lidar_bad_samples > 0);
+    assert!(
+        c.scans * 10 >= lidar.turns * 8,
+        "only {} of {} turns delivered",
+        c.scans,
+        lidar.turns
+    );
+    let (mean, max, last) = localization_error(&app, &truth);
+    eprintln!("faults localization: mean {mean:.4} m, max {max:.4} m, final {last:.4} m");
+    assert!(mean <= 0.1, "mean error {mean:.4} m");
+    let waypoints = app
+        .world()
+        .resource::<botlab::control::plugin::Mission>()
+        .index;
+    assert!(waypoints >= 3, "only {waypoints} waypoints reached");
+    // Even so, the log reads back whole.
+    assert_log_reads_back(&report.record);
+}
+
+#[test]
+fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
+    // Arrange: the fakes, and a config file naming their ports.
+    let rc = rig_config(13);
+    let rig = FakeRig::start("sigterm", &rc).expect("fakes start");
+    let cfg = robot_config(&rig, &rc, 2);
+    let out = common::scratch("hardware_sigterm");
+    let config = out.join("robot.ron");
+    std::fs::write(
+        &config,
+        ron::ser::to_string_pretty(&cfg, Default::default()).unwrap(),
+    )
+    .unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["robot", "--task", "looper", "--out"])
+        .arg(&out)
+        .arg(&config)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("botlab robot starts");
+    // Act: once the robot moves, SIGTERM.
+    let moving = || {
+        rig.board
+            .control
+            .log()
+            .commands
+            .iter()
+            .any(|c| c.1 != 0.0 || c.2 != 0.0)
+    };
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while !moving() && std::time::Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(moving(), "the robot never moved");
+    std::thread::sleep(Duration::from_millis(500));
+    let signalled = botlab::hardware::safety::now_us() as f64 * 1e-6;
+    let kill = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    let board = rig.board.control.log();
+    drop(rig);
+    // Assert: a clean exit, a stop sent after the signal and nothing but stops after
+    // it, and a log that reads back.
+    assert!(status.success(), "{status:?}");
+    let after: Vec<_> = board.commands.iter().filter(|c| c.0 >= signalled).collect();
+    let first_stop = after
+        .iter()
+        .find(|c| c.1 == 0.0 && c.2 == 0.0)
+        .expect("a stop after the signal");
+    eprintln!(
+        "sigterm: stop {:.3} s after the signal",
+        first_stop.0 - signalled
+    );
+    assert!(first_stop.0 - signalled <= 0.2);
+    assert!(
+        after
+            .iter()
+            .skip_while(|c| c.1 != 0.0 || c.2 != 0.0)
+            .all(|c| c.1 == 0.0 && c.2 == 0.0)
+    );
+    let s = SensorStream::from_lcm(&out.join("robot.log"), "TRUE_POSE", &ScanTiming::default())
+        .expect("log replays");
+    assert!(s.damage.is_empty() && !s.scans.is_empty() && !s.odometry.is_empty());
+    assert!(out.join("slam.tum").exists());
+}
