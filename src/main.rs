@@ -404,6 +404,12 @@ fn robot(args: RobotArgs) -> Result<ExitCode> {
     // then stop the robot, close the log, and the program exits normally.
     let safety = shared.safety.clone();
     ctrlc::set_handler(move || {
+        if safety.stopping() {
+            // A second signal: the user wants out now (the board still stops its
+            // motors 1 s after the last timesync).
+            eprintln!("second stop signal: exiting at once");
+            std::process::exit(130);
+        }
         eprintln!("stopping the robot");
         safety
             .stop

@@ -99,6 +99,9 @@ pub fn run_robot(
     shared: Shared,
 ) -> Result<(App, RobotReport)> {
     let mut stack = cfg.stack.clone();
+    if stack.mode == Mode::Mapping {
+        anyhow::bail!("stack.mode Mapping needs known poses, which the robot does not have");
+    }
     match (opts.task, &opts.map) {
         (RobotTask::Localize, None) => anyhow::bail!("--task localize needs --map FILE"),
         (RobotTask::Explore, Some(_)) => {

@@ -5,7 +5,9 @@
 //!
 //! Order on every (re)open: a zero velocity first (the board latches the last command
 //! it got, maybe from before the port vanished), then a timesync (the board publishes
-//! nothing before one). On stop the last thing written is a zero velocity.
+//! nothing before one); zero velocities until the board has published on the new
+//! connection, then the watchdog decides. On stop the last thing written is a zero
+//! velocity.
 
 use std::time::{Duration, Instant};
 
@@ -19,7 +21,7 @@ use super::ports::{
     Backoff, Device, HwEvent, LinkContext, Shared, open_port, read_some, sleep_unless_stopped,
 };
 use super::recorder::LogItem;
-use super::safety::{Watchdog, now_us};
+use super::safety::{Hold, Watchdog, now_us};
 use crate::geometry::{Pose2, wrap_angle};
 use crate::replay::lcm_codec::LcmMessage;
 use crate::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg};
@@ -40,6 +42,9 @@ struct BoardLink {
     log: Sender<LogItem>,
     watchdog: Watchdog,
     encoders: Option<EncoderOdometry>,
+    /// The board has published on this connection (until then the robot is held: a
+    /// board that was away may still latch an old command).
+    heard_since_open: bool,
 }
 
 impl BoardLink {
@@ -66,6 +71,7 @@ impl BoardLink {
             events,
             log,
             encoders,
+            heard_since_open: false,
         }
     }
 
@@ -106,13 +112,18 @@ impl BoardLink {
         let mut last_sent: Option<(VelocityCommand, Instant)> = None;
         let mut last_timesync: Option<Instant> = None;
         let mut holding = None;
+        self.heard_since_open = false;
         let period = Duration::from_secs_f64(self.cfg.timesync_period_s);
         let result = loop {
             let stopping = self.shared.safety.stopping();
             let now = Instant::now();
             let t_us = now_us();
-            // The command: the schedule's, unless the watchdog holds the robot.
-            let hold = self.watchdog.check(t_us, &self.shared.safety.freshness());
+            // The command: the schedule's, unless the watchdog holds the robot, or the
+            // board has not published on this connection yet.
+            let hold = match self.heard_since_open {
+                true => self.watchdog.check(t_us, &self.shared.safety.freshness()),
+                false => Some(Hold::StaleOdometry),
+            };
             if hold.is_some() && holding.is_none() {
                 self.shared.count(|c| c.holds += 1);
             }
@@ -212,6 +223,7 @@ impl BoardLink {
                 return;
             }
         };
+        self.heard_since_open = true;
         let odometry = |utime: i64, pose: Pose2| Odometry {
             time_s: utime as f64 * 1e-6,
             pose,

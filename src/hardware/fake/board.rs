@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::pty::PtyDevice;
+use super::pty::{PlugEvent, Socket};
 use super::world::WorldHandle;
 use crate::geometry::Pose2;
 use crate::hardware::mbot_frame::{Frame, FrameDecoder};
@@ -93,12 +93,12 @@ impl FakeBoard {
         seed: u64,
     ) -> std::io::Result<Self> {
         let control = Arc::new(BoardControl::default());
-        let port = PtyDevice::plug(&link)?;
+        let socket = Socket::plug(link)?;
         control.with_log(|l| l.plugs.push(now_us() as f64 * 1e-6));
         let c = control.clone();
         let handle = std::thread::Builder::new()
             .name("fake-board".into())
-            .spawn(move || Firmware::new(world, loop_hz, seed).run(port, &link, &c))?;
+            .spawn(move || Firmware::new(world, loop_hz, seed).run(socket, &c))?;
         Ok(Self {
             control,
             handle: Some(handle),
@@ -161,33 +161,20 @@ impl Firmware {
         self.booted.elapsed().as_micros() as i64
     }
 
-    fn run(mut self, port: PtyDevice, link: &std::path::Path, control: &BoardControl) {
-        let mut port = Some(port);
-        let mut replug_at: Option<Instant> = None;
+    fn run(mut self, mut socket: Socket, control: &BoardControl) {
         let mut decoder = FrameDecoder::new();
         let mut frames: Vec<Frame> = Vec::new();
         let mut buf = [0u8; 512];
         let mut next_loop = Instant::now();
         while !control.stop.load(Ordering::Acquire) {
-            if let Some(d) = control
-                .unplug_for
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .take()
-                && let Some(p) = port.take()
-            {
-                p.unplug(link);
-                replug_at = Some(Instant::now() + d);
-                decoder = FrameDecoder::new();
-            }
-            if replug_at.is_some_and(|t| Instant::now() >= t) {
-                if let Ok(p) = PtyDevice::plug(link) {
-                    port = Some(p);
-                    control.with_log(|l| l.plugs.push(now_us() as f64 * 1e-6));
+            match socket.service(&control.unplug_for) {
+                Some(PlugEvent::Unplugged) => decoder = FrameDecoder::new(),
+                Some(PlugEvent::Plugged { plugged_at_s, .. }) => {
+                    control.with_log(|l| l.plugs.push(plugged_at_s))
                 }
-                replug_at = None;
+                None => {}
             }
-            match &mut port {
+            match socket.device() {
                 Some(p) => {
                     let n = p.read_some(&mut buf);
                     decoder.push(&buf[..n], &mut frames);
@@ -200,7 +187,7 @@ impl Firmware {
             if Instant::now() >= next_loop {
                 next_loop += self.period;
                 let packets = self.control_loop(control);
-                if let Some(p) = &mut port
+                if let Some(p) = socket.device()
                     && !packets.is_empty()
                 {
                     let frac = *control
@@ -219,9 +206,6 @@ impl Firmware {
                     p.write(&out);
                 }
             }
-        }
-        if let Some(p) = port {
-            p.unplug(link);
         }
     }
 

@@ -5,7 +5,7 @@
 //! simulator's own lidar model, so its convention is the simulator's).
 //!
 //! A pseudo-terminal has no DTR, so the motor is taken to spin whenever a scan was
-//! asked for. Test controls: silence (the motor stalls: nothing is sent, requests are
+//! asked for. Test controls: unplugging (a new pseudo-terminal after a while), silence (the motor stalls: nothing is sent, requests are
 //! remembered and answered when it ends) and corruption of a fraction of the samples
 //! (one random byte XORed).
 
@@ -17,7 +17,7 @@ use std::time::Duration;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::pty::PtyDevice;
+use super::pty::{PlugEvent, Socket};
 use super::world::WorldHandle;
 use crate::hardware::rplidar::{Descriptor, Request, Sample, TYPE_HEALTH, TYPE_INFO};
 use crate::sim::lidar_sim::{LidarConfig, measure_beam};
@@ -37,6 +37,8 @@ pub struct LidarLog {
     pub turns: u64,
     /// Unix time (s) of the last sample sent before each silence, and of the first after.
     pub silences: Vec<(f64, f64)>,
+    /// Unix times (s) the port was unplugged and plugged in again.
+    pub unplugs: Vec<(f64, f64)>,
 }
 
 /// Test controls and the log.
@@ -45,6 +47,7 @@ pub struct LidarControl {
     stop: AtomicBool,
     /// True: the lidar sends nothing.
     pub silent: AtomicBool,
+    unplug_for: Mutex<Option<Duration>>,
     /// Fraction of samples to corrupt.
     pub corrupt_fraction: Mutex<f64>,
     /// What happened.
@@ -52,6 +55,12 @@ pub struct LidarControl {
 }
 
 impl LidarControl {
+    /// Unplugs the port for `d`, then plugs it in again (a new pseudo-terminal, a
+    /// lidar that is not scanning).
+    pub fn unplug_for(&self, d: Duration) {
+        *self.unplug_for.lock().unwrap_or_else(|e| e.into_inner()) = Some(d);
+    }
+
     /// A copy of the log.
     pub fn log(&self) -> LidarLog {
         self.log.lock().unwrap_or_else(|e| e.into_inner()).clone()
@@ -75,11 +84,11 @@ impl FakeLidar {
         seed: u64,
     ) -> std::io::Result<Self> {
         let control = Arc::new(LidarControl::default());
-        let port = PtyDevice::plug(&link)?;
+        let socket = Socket::plug(link)?;
         let c = control.clone();
         let handle = std::thread::Builder::new()
             .name("fake-lidar".into())
-            .spawn(move || run(port, &link, cfg, &world, seed, &c))?;
+            .spawn(move || run(socket, cfg, &world, seed, &c))?;
         Ok(Self {
             control,
             handle: Some(handle),
@@ -97,8 +106,7 @@ impl Drop for FakeLidar {
 }
 
 fn run(
-    mut port: PtyDevice,
-    link: &std::path::Path,
+    mut socket: Socket,
     cfg: LidarConfig,
     world: &WorldHandle,
     seed: u64,
@@ -118,6 +126,21 @@ fn run(
         f(&mut control.log.lock().unwrap_or_else(|e| e.into_inner()))
     };
     while !control.stop.load(Ordering::Acquire) {
+        match socket.service(&control.unplug_for) {
+            Some(PlugEvent::Unplugged) => {
+                // Powered off with the port: not scanning when it comes back.
+                (scan, requests, pending) = (None, Vec::new(), Vec::new());
+            }
+            Some(PlugEvent::Plugged {
+                unplugged_at_s,
+                plugged_at_s,
+            }) => with_log(&mut |l| l.unplugs.push((unplugged_at_s, plugged_at_s))),
+            None => {}
+        }
+        let Some(port) = socket.device() else {
+            std::thread::sleep(Duration::from_millis(2));
+            continue;
+        };
         let got = port.read_some(&mut buf);
         requests.extend_from_slice(&buf[..got]);
         // Handle whole requests; skip bytes that start none.
@@ -219,5 +242,4 @@ fn run(
         }
         std::thread::sleep(Duration::from_millis(2));
     }
-    port.unplug(link);
 }

@@ -5,7 +5,8 @@
 
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use serialport::{SerialPort, TTYPort};
 
@@ -52,6 +53,78 @@ impl PtyDevice {
     /// device's USB FIFO would.
     pub fn write(&mut self, bytes: &[u8]) {
         let _ = self.master.write_all(bytes);
+    }
+}
+
+/// What [`Socket::service`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlugEvent {
+    /// The device was unplugged.
+    Unplugged,
+    /// It was plugged in again (Unix times, s).
+    Plugged {
+        /// When it was unplugged.
+        unplugged_at_s: f64,
+        /// When it came back.
+        plugged_at_s: f64,
+    },
+}
+
+/// A device's port at a fixed link, which a test can unplug for a while.
+pub struct Socket {
+    link: PathBuf,
+    device: Option<PtyDevice>,
+    /// When to plug in again, and when it was unplugged (Unix s).
+    replug: Option<(Instant, f64)>,
+}
+
+fn unix_s() -> f64 {
+    crate::hardware::safety::now_us() as f64 * 1e-6
+}
+
+impl Socket {
+    /// A device plugged in at `link`.
+    pub fn plug(link: PathBuf) -> std::io::Result<Self> {
+        Ok(Self {
+            device: Some(PtyDevice::plug(&link)?),
+            link,
+            replug: None,
+        })
+    }
+
+    /// Unplugs for the duration in `request` (taking it), plugs in again when due.
+    pub fn service(&mut self, request: &Mutex<Option<Duration>>) -> Option<PlugEvent> {
+        let asked = request.lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(d) = asked
+            && let Some(dev) = self.device.take()
+        {
+            dev.unplug(&self.link);
+            self.replug = Some((Instant::now() + d, unix_s()));
+            return Some(PlugEvent::Unplugged);
+        }
+        let (at, since) = self.replug?;
+        if Instant::now() < at {
+            return None;
+        }
+        self.replug = None;
+        self.device = Some(PtyDevice::plug(&self.link).ok()?);
+        Some(PlugEvent::Plugged {
+            unplugged_at_s: since,
+            plugged_at_s: unix_s(),
+        })
+    }
+
+    /// The device, while plugged in.
+    pub fn device(&mut self) -> Option<&mut PtyDevice> {
+        self.device.as_mut()
+    }
+}
+
+impl Drop for Socket {
+    fn drop(&mut self) {
+        if let Some(d) = self.device.take() {
+            d.unplug(&self.link);
+        }
     }
 }
 
