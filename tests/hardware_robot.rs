@@ -414,3 +414,45 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
     assert!(encoders.distance(&board) < 0.05 && (encoders.theta - board.theta).abs() < 0.1);
     assert!(out.join("slam.tum").exists());
 }
+
+#[test]
+fn localize_task_on_the_map_stays_put_and_finds_the_true_pose() {
+    // Arrange: the robot away from the origin, the particles spread around a start
+    // guess that is 5 cm and 0.1 rad off; the true world as the map.
+    let mut rc = rig_config(14);
+    rc.start = Pose2::new(0.1, -0.1, 0.3);
+    let rig = FakeRig::start("localize", &rc).expect("fakes start");
+    let mut cfg = robot_config(&rig, &rc, 1);
+    cfg.start = Pose2::new(0.14, -0.07, 0.4);
+    cfg.stack.filter.initial_xy_std_m = 0.05;
+    cfg.stack.filter.initial_theta_std_rad = 0.1;
+    let out = common::scratch("hardware_localize");
+    let opts = RobotOptions {
+        task: RobotTask::Localize,
+        map: Some(read_map(&common::root().join("assets/hex_arena.map")).unwrap()),
+        log: out.join("robot.log"),
+        max_duration_s: Some(4.0),
+    };
+    // Act.
+    let (app, report) = run_robot(&cfg, &opts, Shared::default()).expect("run");
+    let truth = rig.world.truth();
+    let board = rig.board.control.log();
+    drop(rig);
+    print_report("localize", &report);
+    // Assert: never commanded to move, never moved, and the estimate converged.
+    assert!(board.commands.iter().all(|c| c.1 == 0.0 && c.2 == 0.0));
+    let moved = truth.last().unwrap().pose.distance(&rc.start);
+    assert!(moved < 1e-9, "moved {moved} m");
+    let est = app.world().resource::<RunRecord>().estimates.clone();
+    assert!(est.len() >= 20, "{} estimates", est.len());
+    let last = est.last().unwrap().pose;
+    let (d, dth) = (
+        last.distance(&rc.start),
+        (last.theta - rc.start.theta).abs(),
+    );
+    eprintln!(
+        "localize: final error {d:.4} m, {dth:.4} rad after {} scans",
+        est.len()
+    );
+    assert!(d <= 0.03 && dth <= 0.05, "{d} m, {dth} rad");
+}
