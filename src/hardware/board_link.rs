@@ -114,7 +114,7 @@ impl BoardLink {
         let mut holding = None;
         self.heard_since_open = false;
         let period = Duration::from_secs_f64(self.cfg.timesync_period_s);
-        let result = loop {
+        loop {
             let stopping = self.shared.safety.stopping();
             let now = Instant::now();
             let t_us = now_us();
@@ -171,8 +171,7 @@ impl BoardLink {
                 }
                 Err(e) => break format!("read failed: {e}"),
             }
-        };
-        result
+        }
     }
 
     fn clamp(&self, c: VelocityCommand) -> VelocityCommand {
