@@ -309,14 +309,29 @@ impl SensorModel {
                 let v0 = ((y - g.origin_y) * inv) as f32;
                 let (c, s) = (c as f32, s as f32);
                 let min_error = (config.min_error_m * inv) as f32;
+                // The beam's origin and direction in the world, cast `LANES` at a time.
+                const LANES: usize = 4;
+                let ray = |&[ox, oy, bc, bs, _, max]: &[f32; 6]| {
+                    [
+                        u0 + c * ox - s * oy,
+                        v0 + s * ox + c * oy,
+                        c * bc - s * bs,
+                        s * bc + c * bs,
+                        max,
+                    ]
+                };
+                let term = |cast: f32, b: &[f32; 6]| 1.0 / (cast - b[4]).abs().max(min_error);
                 let mut score = 0.0f32;
-                for &[ox, oy, bc, bs, range, max] in beams {
-                    let u = u0 + c * ox - s * oy;
-                    let v = v0 + s * ox + c * oy;
-                    // The beam's world direction: its robot-frame direction rotated.
-                    let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
-                    let cast = marcher.cast(u, v, dx, dy, max);
-                    score += 1.0 / (cast - range).abs().max(min_error);
+                let mut groups = beams.chunks_exact(LANES);
+                for g in &mut groups {
+                    let rays: [[f32; 5]; LANES] = std::array::from_fn(|k| ray(&g[k]));
+                    for (cast, b) in marcher.cast_many(&rays).into_iter().zip(g) {
+                        score += term(cast, b);
+                    }
+                }
+                for b in groups.remainder() {
+                    let [u, v, dx, dy, max] = ray(b);
+                    score += term(marcher.cast(u, v, dx, dy, max), b);
                 }
                 // Errors were measured in cells: each term is `res` times its value in
                 // metres (a common factor that normalisation would remove anyway).

@@ -80,9 +80,51 @@ impl RayMarcher {
     /// for `cast_ray`: a ray leaving the grid meets nothing, and a start in a blocking
     /// cell returns 0.
     pub fn cast(&self, u: f32, v: f32, dx: f32, dy: f32, max: f32) -> f32 {
+        match self.start([u, v, dx, dy, max]) {
+            Err(d) => d,
+            Ok(mut ray) => loop {
+                if let Some(d) = self.advance(&mut ray) {
+                    return d;
+                }
+            },
+        }
+    }
+
+    /// [`Self::cast`] of `L` rays `[u, v, dx, dy, max]` at once, a step of each in
+    /// turn: one ray's steps wait on its memory reads, so independent rays in flight
+    /// keep the core busy. The results are those of `cast`, ray for ray.
+    pub fn cast_many<const L: usize>(&self, rays: &[[f32; 5]; L]) -> [f32; L] {
+        let mut out = [0.0f32; L];
+        let mut live: [Option<Ray>; L] = [None; L];
+        let mut running = 0;
+        for k in 0..L {
+            match self.start(rays[k]) {
+                Err(d) => out[k] = d,
+                Ok(r) => {
+                    live[k] = Some(r);
+                    running += 1;
+                }
+            }
+        }
+        while running > 0 {
+            for k in 0..L {
+                if let Some(ray) = &mut live[k]
+                    && let Some(d) = self.advance(ray)
+                {
+                    out[k] = d;
+                    live[k] = None;
+                    running -= 1;
+                }
+            }
+        }
+        out
+    }
+
+    /// A ray ready to step, or its distance when it starts off the grid.
+    fn start(&self, [u, v, dx, dy, max]: [f32; 5]) -> Result<Ray, f32> {
         let (w, h) = (self.width as f32, self.height as f32);
         if !(u >= 0.0 && v >= 0.0 && u < w && v < h) {
-            return max;
+            return Err(max);
         }
         // Ray parameter span of one cell, and the direction of the steps.
         let tiny = 1e-9f32;
@@ -96,65 +138,108 @@ impl RayMarcher {
         } else {
             f32::INFINITY
         };
-        let (step_x, step_y) = (if dx > 0.0 { 1 } else { -1 }, if dy > 0.0 { 1 } else { -1 });
-        let (delta_x, delta_y) = (inv_x.abs(), inv_y.abs());
-        // The next x and y cell boundaries of cell (cx, cy), as ray parameters from the
-        // origin (the formula of `cast_ray`, so entry distances match it).
-        let boundary = |cx: i32, cy: i32| {
-            let bx = if dx > 0.0 { cx + 1 } else { cx } as f32;
-            let by = if dy > 0.0 { cy + 1 } else { cy } as f32;
-            let tx = if inv_x.is_finite() {
-                (bx - u) * inv_x
-            } else {
-                f32::INFINITY
-            };
-            let ty = if inv_y.is_finite() {
-                (by - v) * inv_y
-            } else {
-                f32::INFINITY
-            };
-            (tx, ty)
+        let mut ray = Ray {
+            u,
+            v,
+            dx,
+            dy,
+            max,
+            inv_x,
+            inv_y,
+            step_x: if dx > 0.0 { 1 } else { -1 },
+            step_y: if dy > 0.0 { 1 } else { -1 },
+            cx: u as i32,
+            cy: v as i32,
+            t: 0.0,
+            t_max_x: 0.0,
+            t_max_y: 0.0,
         };
-        let (mut cx, mut cy) = (u as i32, v as i32);
-        let (mut t_max_x, mut t_max_y) = boundary(cx, cy);
-        let mut t = 0.0f32;
-        let width = self.width;
-        loop {
-            let s = self.skip[cy as usize * width + cx as usize];
-            if s < 0.0 {
-                return t;
+        ray.find_boundaries();
+        Ok(ray)
+    }
+
+    /// One step of `ray`: a jump where the cell's skip allows one, else one step of
+    /// the cell walk. The distance when the ray ends.
+    #[inline(always)]
+    fn advance(&self, r: &mut Ray) -> Option<f32> {
+        let s = self.skip[r.cy as usize * self.width + r.cx as usize];
+        if s < 0.0 {
+            return Some(r.t);
+        }
+        if s >= 1.0 {
+            // Jump through free space, then find the cell the ray is in.
+            r.t += s;
+            if r.t >= r.max {
+                return Some(r.max);
             }
-            if s >= 1.0 {
-                // Jump through free space, then find the cell the ray is in.
-                t += s;
-                if t >= max {
-                    return max;
-                }
-                let (px, py) = (u + t * dx, v + t * dy);
-                if !(px >= 0.0 && py >= 0.0 && px < w && py < h) {
-                    return max;
-                }
-                (cx, cy) = (px as i32, py as i32);
-                (t_max_x, t_max_y) = boundary(cx, cy);
+            let (px, py) = (r.u + r.t * r.dx, r.v + r.t * r.dy);
+            if !(px >= 0.0 && py >= 0.0 && px < self.width as f32 && py < self.height as f32) {
+                return Some(r.max);
+            }
+            (r.cx, r.cy) = (px as i32, py as i32);
+            r.find_boundaries();
+        } else {
+            // One step of the cell walk.
+            if r.t_max_x < r.t_max_y {
+                r.cx += r.step_x;
+                r.t = r.t_max_x;
+                r.t_max_x += r.inv_x.abs();
             } else {
-                // One step of the cell walk.
-                if t_max_x < t_max_y {
-                    cx += step_x;
-                    t = t_max_x;
-                    t_max_x += delta_x;
-                } else {
-                    cy += step_y;
-                    t = t_max_y;
-                    t_max_y += delta_y;
-                }
-                if t >= max {
-                    return max;
-                }
-                if cx < 0 || cy < 0 || cx >= self.width as i32 || cy >= self.height as i32 {
-                    return max;
-                }
+                r.cy += r.step_y;
+                r.t = r.t_max_y;
+                r.t_max_y += r.inv_y.abs();
+            }
+            if r.t >= r.max {
+                return Some(r.max);
+            }
+            if r.cx < 0 || r.cy < 0 || r.cx >= self.width as i32 || r.cy >= self.height as i32 {
+                return Some(r.max);
             }
         }
+        None
+    }
+}
+
+/// A ray in flight, in cell units.
+#[derive(Clone, Copy, Debug)]
+struct Ray {
+    u: f32,
+    v: f32,
+    dx: f32,
+    dy: f32,
+    max: f32,
+    /// `1 / dx` and `1 / dy` (infinite along an axis the ray does not move on).
+    inv_x: f32,
+    inv_y: f32,
+    step_x: i32,
+    step_y: i32,
+    /// The current cell.
+    cx: i32,
+    cy: i32,
+    /// Where the ray entered it.
+    t: f32,
+    /// The ray parameters of the cell's next x and y boundaries.
+    t_max_x: f32,
+    t_max_y: f32,
+}
+
+impl Ray {
+    /// The next x and y boundaries of the current cell, as ray parameters from the
+    /// origin (the formula of `cast_ray`, so entry distances match it).
+    #[inline(always)]
+    fn find_boundaries(&mut self) {
+        let bx = if self.dx > 0.0 { self.cx + 1 } else { self.cx } as f32;
+        let by = if self.dy > 0.0 { self.cy + 1 } else { self.cy } as f32;
+        self.t_max_x = if self.inv_x.is_finite() {
+            (bx - self.u) * self.inv_x
+        } else {
+            f32::INFINITY
+        };
+        self.t_max_y = if self.inv_y.is_finite() {
+            (by - self.v) * self.inv_y
+        } else {
+            f32::INFINITY
+        };
     }
 }
 
@@ -239,6 +324,15 @@ mod tests {
                 }
             }
             assert!(off <= 4, "{off} of 4000 rays off by more than 1e-3 cell");
+            // Several at once give each ray's own result.
+            let rays: [[f32; 5]; 4] = std::array::from_fn(|k| {
+                let a = k as f32 * 1.7 - 2.5;
+                [10.0 + 20.0 * k as f32, 45.5, a.cos(), a.sin(), 150.0]
+            });
+            let many = m.cast_many(&rays);
+            for (r, d) in rays.iter().zip(many) {
+                assert_eq!(d, m.cast(r[0], r[1], r[2], r[3], r[4]));
+            }
         }
     }
 }
