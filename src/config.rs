@@ -143,20 +143,28 @@ impl StackConfig {
     /// Reads and checks a stack configuration file (RON); errors name the file, line
     /// and field.
     pub fn load(path: &std::path::Path) -> Result<Self, crate::scenario::ScenarioError> {
-        use crate::scenario::ScenarioError;
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            file: file.clone(),
-            source,
+        let text = crate::text_file::read_to_string(path).map_err(|source| {
+            crate::scenario::ScenarioError::Io {
+                file: file.clone(),
+                source,
+            }
         })?;
-        let c: Self = ron::from_str(&text).map_err(|e| ScenarioError::Parse {
-            file: file.clone(),
+        Self::parse(&text, &file)
+    }
+
+    /// Parses and checks stack configuration text (RON); `file` names it in errors,
+    /// with the line and column of a syntax error or the path of a bad value.
+    pub fn parse(text: &str, file: &str) -> Result<Self, crate::scenario::ScenarioError> {
+        use crate::scenario::ScenarioError;
+        let c: Self = ron::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: file.to_string(),
             line: e.span.start.line,
             col: e.span.start.col,
             message: e.code.to_string(),
         })?;
         c.validate().map_err(|message| ScenarioError::Invalid {
-            file,
+            file: file.to_string(),
             field: "stack".into(),
             message,
         })?;

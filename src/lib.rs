@@ -19,3 +19,4 @@ pub mod scenario;
 pub mod schedule;
 pub mod sensor;
 pub mod sim;
+pub mod text_file;

@@ -162,7 +162,7 @@ impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = crate::text_file::read_to_string(path).map_err(|source| ScenarioError::Io {
             file: file.clone(),
             source,
         })?;
@@ -235,7 +235,7 @@ impl Scenario {
     /// asset of the same file name.
     pub fn read_asset(&self, rel: &str) -> Result<(String, String), String> {
         let p = self.base_dir.join(rel);
-        match std::fs::read_to_string(&p) {
+        match crate::text_file::read_to_string(&p) {
             Ok(t) => Ok((p.display().to_string(), t)),
             Err(e) => {
                 let name = Path::new(rel)

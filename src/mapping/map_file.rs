@@ -243,7 +243,9 @@ fn token_text(tok: &[u8]) -> String {
     String::from_utf8_lossy(&tok[..tok.len().min(40)]).into_owned()
 }
 
-fn parse_map_bytes(bytes: &[u8], source: &str) -> Result<OccupancyGrid, MapFileError> {
+/// Parses the bytes of a `.map` file; `source` names it in errors (a non-UTF-8 byte is
+/// a bad value on its line).
+pub fn parse_map_bytes(bytes: &[u8], source: &str) -> Result<OccupancyGrid, MapFileError> {
     let err = |line: usize, problem: MapProblem| MapFileError::Parse {
         file: source.to_string(),
         line,

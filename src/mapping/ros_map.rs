@@ -108,7 +108,7 @@ pub fn write_pgm_yaml(
 
 /// Reads a map_server map: the YAML at `yaml_path` and the PGM it names.
 pub fn read_pgm_yaml(yaml_path: &Path) -> Result<OccupancyGrid, RosMapError> {
-    let text = fs::read_to_string(yaml_path).map_err(io_error(yaml_path))?;
+    let text = crate::text_file::read_to_string(yaml_path).map_err(io_error(yaml_path))?;
     let meta = parse_yaml(&text, yaml_path)?;
     let pgm_path = yaml_path
         .parent()
@@ -117,6 +117,23 @@ pub fn read_pgm_yaml(yaml_path: &Path) -> Result<OccupancyGrid, RosMapError> {
     let bytes = fs::read(&pgm_path).map_err(io_error(&pgm_path))?;
     let pgm = parse_pgm(&bytes).map_err(|problem| RosMapError::Pgm {
         file: pgm_path.clone(),
+        problem,
+    })?;
+    Ok(grid_from_pgm(&pgm, &meta))
+}
+
+/// Parses a map_server map held in memory: the YAML's text and the bytes of the PGM it
+/// names (`yaml_file` and `pgm_file` name them in errors; the YAML's `image` is not
+/// opened).
+pub fn parse_pgm_yaml(
+    yaml_text: &str,
+    yaml_file: &Path,
+    pgm_bytes: &[u8],
+    pgm_file: &Path,
+) -> Result<OccupancyGrid, RosMapError> {
+    let meta = parse_yaml(yaml_text, yaml_file)?;
+    let pgm = parse_pgm(pgm_bytes).map_err(|problem| RosMapError::Pgm {
+        file: pgm_file.to_path_buf(),
         problem,
     })?;
     Ok(grid_from_pgm(&pgm, &meta))

@@ -34,7 +34,13 @@ pub fn write_tum(path: &Path, track: &[StampedPose]) -> std::io::Result<()> {
 /// Reads a TUM trajectory (the heading from the quaternion's z and w); the error names
 /// the file and line.
 pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text =
+        crate::text_file::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    parse_tum(&text, &path.display().to_string())
+}
+
+/// Parses TUM trajectory text; `file` names it in errors, with the line.
+pub fn parse_tum(text: &str, file: &str) -> Result<Vec<StampedPose>, String> {
     let mut out = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -49,8 +55,7 @@ pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, String> {
             }),
             _ => {
                 return Err(format!(
-                    "{}:{}: expected 8 numbers `t x y z qx qy qz qw`",
-                    path.display(),
+                    "{file}:{}: expected 8 numbers `t x y z qx qy qz qw`",
                     n + 1
                 ));
             }

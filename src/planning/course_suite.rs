@@ -271,7 +271,7 @@ pub fn run_suite_with(dir: &Path, opts: &SuiteOptions) -> Result<SuiteReport, Su
     for (name, map_file, poses_file) in SUITE {
         let grid = read_map(&dir.join(map_file))?;
         let path = dir.join(poses_file);
-        let text = std::fs::read_to_string(&path).map_err(|err| SuiteError::Io {
+        let text = crate::text_file::read_to_string(&path).map_err(|err| SuiteError::Io {
             path: path.clone(),
             err,
         })?;

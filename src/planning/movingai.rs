@@ -81,7 +81,7 @@ fn error_in(file: &str) -> impl Fn(usize, String) -> MovingAiError + '_ {
 }
 
 fn read_text(path: &Path) -> Result<String, MovingAiError> {
-    std::fs::read_to_string(path).map_err(|err| MovingAiError::Io {
+    crate::text_file::read_to_string(path).map_err(|err| MovingAiError::Io {
         path: path.to_path_buf(),
         err,
     })

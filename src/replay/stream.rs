@@ -93,7 +93,13 @@ impl SensorStream {
     /// The file cannot be read, a message of a known channel does not decode (wrong
     /// fingerprint or layout), or there is nothing to replay.
     pub fn from_lcm(path: &Path, poses: &str, timing: &ScanTiming) -> Result<Self, StreamError> {
-        let file = LogFile::open(path)?;
+        Self::from_log(&LogFile::open(path)?, poses, timing)
+    }
+
+    /// [`SensorStream::from_lcm`] on a log already in memory (`file.path` names it in
+    /// errors).
+    pub fn from_log(file: &LogFile, poses: &str, timing: &ScanTiming) -> Result<Self, StreamError> {
+        let path = &file.path;
         let outcome = file.read(ReadMode::Resync);
         let mut s = Self {
             damage: file.describe_damage(&outcome),
