@@ -53,11 +53,15 @@ impl Default for MapConfig {
     }
 }
 
+/// The most particles a configuration may ask for (about 160 times what two cores
+/// weigh at 10 Hz; some 400 MB of particles).
+pub const MAX_PARTICLES: usize = 10_000_000;
+
 /// The particle filter's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FilterConfig {
-    /// Number of particles. Default 1000.
+    /// Number of particles, at most [`MAX_PARTICLES`]. Default 1000.
     pub particles: usize,
     /// Odometry action model noise (defaults cover real MBot odometry; `report` values
     /// are rot 0.01, trans 0.05).
@@ -176,6 +180,14 @@ impl StackConfig {
         let f = &self.filter;
         if f.particles == 0 && self.mode != Mode::Mapping {
             return Err("filter.particles must be > 0".into());
+        }
+        // The particles are allocated when the run starts: a count past this is a typo,
+        // and 2^64 - 1 failed the allocation instead of naming the field.
+        if f.particles > MAX_PARTICLES {
+            return Err(format!(
+                "filter.particles must be at most {MAX_PARTICLES} (got {})",
+                f.particles
+            ));
         }
         if !(f.initial_xy_std_m >= 0.0 && f.initial_theta_std_rad >= 0.0) {
             return Err("filter.initial_xy_std_m and initial_theta_std_rad must be >= 0".into());

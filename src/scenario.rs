@@ -38,6 +38,9 @@ pub enum WorldSource {
     Ascii(AsciiWorld),
 }
 
+/// The most laps a Looper task may ask for (4 waypoints each, made when the run starts).
+pub const MAX_LOOPER_LAPS: u32 = 10_000;
+
 /// What the robot does.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Task {
@@ -46,7 +49,7 @@ pub enum Task {
     /// The Looper challenge: `laps` counter-clockwise laps of a square of side `side_m`
     /// whose first corner is the start pose and first side lies along its heading.
     Looper {
-        /// Number of laps.
+        /// Number of laps, 1 to [`MAX_LOOPER_LAPS`].
         laps: u32,
         /// Side of the square, m.
         side_m: f64,
@@ -214,12 +217,14 @@ impl Scenario {
         if !(self.duration_s > 0.0 && self.duration_s.is_finite()) {
             return Err(("duration_s".into(), "must be a finite number > 0".into()));
         }
+        // The waypoints of every lap are made up front, so laps is bounded: 2^31 laps
+        // asked for 256 GB of waypoints (a `laps` typo must be an error, not an abort).
         if let Task::Looper { laps, side_m } = &self.task
-            && (*laps == 0 || !(*side_m > 0.0))
+            && (!(1..=MAX_LOOPER_LAPS).contains(laps) || !(*side_m > 0.0 && side_m.is_finite()))
         {
             return Err((
                 "task".into(),
-                "Looper needs laps >= 1 and side_m > 0".into(),
+                format!("Looper needs 1 <= laps <= {MAX_LOOPER_LAPS} and a finite side_m > 0"),
             ));
         }
         if ![self.start.x, self.start.y, self.start.theta]
@@ -327,6 +332,48 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("duration_s"), "{e}");
+    }
+
+    #[test]
+    fn looper_laps_and_side_are_bounded() {
+        // 2^31 laps made `waypoints` ask for 256 GB (an abort, seen feeding the
+        // ron_files fuzz target a crafted scenario); an infinite side, infinite waypoints.
+        for task in [
+            "Looper(laps: 2147483648, side_m: 0.5)",
+            "Looper(laps: 10001, side_m: 0.5)",
+            "Looper(laps: 0, side_m: 0.5)",
+            "Looper(laps: 1, side_m: inf)",
+        ] {
+            let bad = MINIMAL.replace("Looper(laps: 1, side_m: 0.5)", task);
+            let e = Scenario::parse(&bad, "laps.ron", PathBuf::new())
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("laps.ron: task: Looper needs"), "{task}: {e}");
+        }
+        let ok = MINIMAL.replace("laps: 1,", "laps: 10000,");
+        let s = Scenario::parse(&ok, "ok.ron", PathBuf::new()).unwrap();
+        assert_eq!(s.task.waypoints(&s.start).len(), 40_000);
+    }
+
+    #[test]
+    fn counts_that_size_allocations_are_bounded_and_named() {
+        // A count of 2^64 - 1 passed validation, leaving the run to fail allocating it.
+        for (extra, field) in [
+            (
+                "stack: (filter: (particles: 18446744073709551615)),",
+                "filter.particles",
+            ),
+            (
+                "lidar: (beams_per_turn: 18446744073709551615),",
+                "lidar: beams_per_turn",
+            ),
+        ] {
+            let bad = MINIMAL.replace("seed: 1,", &format!("seed: 1,\n {extra}"));
+            let e = Scenario::parse(&bad, "n.ron", PathBuf::new())
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("n.ron: ") && e.contains(field), "{e}");
+        }
     }
 
     #[test]

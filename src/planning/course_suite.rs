@@ -112,7 +112,8 @@ pub fn parse_poses(text: &str, file: &str) -> Result<Vec<PosePair>, SuiteError> 
             format!("count `{}` is not a number", count.trim()),
         )
     })?;
-    let mut pairs = Vec::with_capacity(n);
+    // Not `with_capacity(n)`: the count is the file's claim, each record is a line.
+    let mut pairs = Vec::with_capacity(n.min(text.len()));
     for (line, text) in lines {
         let record = pairs.len() + 1;
         if record > n {
@@ -326,6 +327,16 @@ mod tests {
                 .to_string()
                 .contains("not 0 or 1")
         );
+    }
+
+    #[test]
+    fn a_huge_record_count_is_an_error_not_an_allocation() {
+        // Seen while writing the fuzz targets: `with_capacity(count)` aborted on
+        // capacity overflow (or asked for exabytes) before the records were read.
+        let e = parse_poses("18446744073709551615\n0 0 0 1 1\n", "huge.txt")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("huge.txt: record 2 (line 2): missing"), "{e}");
     }
 
     #[test]

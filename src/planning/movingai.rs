@@ -122,6 +122,16 @@ pub fn parse_map(text: &str, file: &str) -> Result<MovingAiMap, MovingAiError> {
         Some((n, l)) => return Err(err(n, format!("expected `map`, found `{l}`"))),
         None => return Err(err(4, "missing `map` line".into())),
     }
+    // The header's sizes are not trusted for the allocation: the rows must be in the
+    // text, so it bounds how many cells there can be.
+    if width.checked_mul(height).is_none_or(|n| n > text.len()) {
+        // The header is read line by line from the top: `width` is line 3.
+        let problem = format!(
+            "height {height} x width {width} cells cannot fit in a {} byte file",
+            text.len()
+        );
+        return Err(err(3, problem));
+    }
     let mut passable = Vec::with_capacity(width * height);
     for y in 0..height {
         let (n, row) = lines
@@ -267,6 +277,17 @@ mod tests {
                 .to_string()
                 .starts_with("t.map:8:")
         );
+    }
+
+    #[test]
+    fn header_sizes_beyond_the_text_are_refused_before_allocating() {
+        // Seen while writing the fuzz targets: the product overflowed, or asked for
+        // terabytes, before a single row was read.
+        for (h, w) in [("18446744073709551615", "2"), ("4000000", "4000000")] {
+            let text = format!("type octile\nheight {h}\nwidth {w}\nmap\n....\n");
+            let e = parse_map(&text, "big.map").unwrap_err().to_string();
+            assert!(e.starts_with("big.map:3: height"), "{e}");
+        }
     }
 
     #[test]

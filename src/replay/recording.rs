@@ -235,14 +235,24 @@ pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingErro
 /// Parses recording text; `file` names it in errors.
 ///
 /// # Errors
-/// The text is not a recording (line and column of the fault).
+/// The text is not a recording (line and column of the fault), or its stack
+/// configuration has a bad value (the field is named).
 pub fn parse_recording(text: &str, file: &str) -> Result<Recording, RecordingError> {
-    ron::from_str(text).map_err(|e: ron::error::SpannedError| RecordingError::Parse {
-        file: file.to_string(),
-        line: e.span.start.line,
-        column: e.span.start.col,
-        message: e.code.to_string(),
-    })
+    let rec: Recording =
+        ron::from_str(text).map_err(|e: ron::error::SpannedError| RecordingError::Parse {
+            file: file.to_string(),
+            line: e.span.start.line,
+            column: e.span.start.col,
+            message: e.code.to_string(),
+        })?;
+    // The replay runs with this configuration: checked as a scenario's is.
+    if let Some(stack) = &rec.stack {
+        stack.validate().map_err(|m| RecordingError::Invalid {
+            file: file.to_string(),
+            message: format!("stack: {m}"),
+        })?;
+    }
+    Ok(rec)
 }
 
 /// True when an event at `t` may follow one at `prev` (false for a NaN time).
@@ -483,6 +493,25 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("event 1 at 0.1 s is earlier"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_stack_in_a_recording_is_refused_with_its_field() {
+        // The stack of a recording was not validated: 0 particles reached the replay.
+        let text = "(name: \"x\", start: (x: 0.0, y: 0.0, theta: 0.0), seed: 1,\n\
+            stack: Some((filter: (particles: 0))), events: [])";
+        let e = parse_recording(text, "s.ron").unwrap_err().to_string();
+        assert_eq!(e, "s.ron: stack: filter.particles must be > 0");
+        let ok = text.replace("particles: 0", "particles: 5");
+        assert_eq!(
+            parse_recording(&ok, "s.ron")
+                .unwrap()
+                .stack
+                .unwrap()
+                .filter
+                .particles,
+            5
+        );
     }
 
     #[test]

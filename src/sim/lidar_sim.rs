@@ -26,11 +26,15 @@ use super::world::World;
 use crate::geometry::{Pose2, wrap_angle};
 use crate::sensor::{Beam, Scan};
 
+/// The most beams a simulated turn may have (the A1 gives about 300, the densest
+/// RPLidar a few thousand).
+pub const MAX_BEAMS_PER_TURN: usize = 100_000;
+
 /// The simulated lidar.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LidarConfig {
-    /// Beams per turn. Default 300 (the A1's 2 kS/s at 7-10 Hz gives 200-290; the course
+    /// Beams per turn, at most [`MAX_BEAMS_PER_TURN`]. Default 300 (the A1's 2 kS/s at 7-10 Hz gives 200-290; the course
     /// log has 290-297).
     pub beams_per_turn: usize,
     /// Shorter true ranges read 0 (no return). Default 0.15 m (A1 datasheet).
@@ -68,8 +72,12 @@ impl Default for LidarConfig {
 impl LidarConfig {
     /// Checks the values; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if self.beams_per_turn == 0 {
-            return Err("beams_per_turn must be >= 1".into());
+        // Each turn allocates its beams: a huge count must be an error, not an abort.
+        if !(1..=MAX_BEAMS_PER_TURN).contains(&self.beams_per_turn) {
+            return Err(format!(
+                "beams_per_turn must be 1 to {MAX_BEAMS_PER_TURN} (got {})",
+                self.beams_per_turn
+            ));
         }
         if !(self.min_range_m >= 0.0
             && self.max_range_m > self.min_range_m
