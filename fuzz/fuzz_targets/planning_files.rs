@@ -1,0 +1,10 @@
+//! Moving AI maps and scenarios and the course's A* poses files; the first byte picks which.
+#![no_main]
+
+#[path = "../../tests/parser_harness/mod.rs"]
+mod parser_harness;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| parser_harness::fuzz_one_of(
+    parser_harness::PLANNING_FILES,
+    data
+));
