@@ -21,3 +21,4 @@ pub mod scenario;
 pub mod schedule;
 pub mod sensor;
 pub mod sim;
+pub mod text_file;
