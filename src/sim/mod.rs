@@ -3,6 +3,7 @@
 //! consumes velocity commands (`Actuate` stage).
 
 pub mod diff_drive;
+pub mod faults;
 pub mod lidar_sim;
 pub mod plugin;
 pub mod simulator;

@@ -129,6 +129,12 @@ impl WheelOdometry {
         self.pose
     }
 
+    /// A spike: the odometry registers `delta` (in its own frame) that the robot did not
+    /// make (a wheel slipping).
+    pub fn slip(&mut self, delta: &Pose2) {
+        self.pose = self.pose.compose(delta);
+    }
+
     /// Advances by one step in which the wheels truly rolled `travel`; returns the new
     /// pose. Always draws three normals, so the RNG stream advances the same way
     /// whatever the motion.
