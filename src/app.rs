@@ -75,8 +75,23 @@ pub struct PoseEstimate {
     pub pose_now: Pose2,
     /// True when `pose` was updated this tick.
     pub fresh: bool,
-    /// True once any estimate exists.
+    /// True while the estimate can be steered by: once any estimate exists, and in
+    /// localization mode only while the filter is [`LocalizationState::Tracking`].
     pub valid: bool,
+    /// The filter's state (always `Tracking` outside localization mode).
+    pub state: LocalizationState,
+}
+
+/// Where the particle filter stands (see `localization::recovery`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LocalizationState {
+    /// Following a pose it is confident of.
+    #[default]
+    Tracking,
+    /// Global localization: started without a pose and not converged yet.
+    Searching,
+    /// Was tracking, and the scans stopped fitting the map.
+    Lost,
 }
 
 /// The velocity command for the sinks. Written in `Control`.
@@ -101,8 +116,11 @@ pub enum Mode {
 pub struct StackSetup {
     /// The stack's parameters.
     pub config: StackConfig,
-    /// Where the robot starts (the particles start here).
+    /// Where the robot starts (the particles start here when `start_known`).
     pub start: Pose2,
+    /// False for a global start: the particles spread over the prior map's free space
+    /// (localization mode only).
+    pub start_known: bool,
     /// The run's seed.
     pub seed: u64,
     /// A map to start from (localization; or SLAM continuing on a saved map).

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 use crate::app::Mode;
 use crate::control::RtrConfig;
 use crate::exploration::ExplorationConfig;
-use crate::localization::{ActionModelConfig, ResamplePolicy, SensorModelConfig};
+use crate::localization::{
+    ActionModelConfig, KldConfig, RecoveryConfig, ResamplePolicy, SensorModelConfig,
+};
 use crate::mapping::ScanInsertConfig;
 use crate::planning::astar::AstarConfig;
 
@@ -72,6 +74,11 @@ pub struct FilterConfig {
     pub initial_theta_std_rad: f64,
     /// Correct beams for the motion during a scan with odometry. Default true.
     pub deskew: bool,
+    /// Global start, confidence, the lost state and augmented MCL recovery (acting in
+    /// localization mode only; see `localization::recovery`).
+    pub recovery: RecoveryConfig,
+    /// Adaptive particle count (KLD sampling). Default off.
+    pub kld: KldConfig,
 }
 
 impl Default for FilterConfig {
@@ -84,6 +91,8 @@ impl Default for FilterConfig {
             initial_xy_std_m: 0.0,
             initial_theta_std_rad: 0.0,
             deskew: true,
+            recovery: RecoveryConfig::default(),
+            kld: KldConfig::default(),
         }
     }
 }
@@ -185,6 +194,10 @@ impl StackConfig {
         f.sensor_model
             .validate()
             .map_err(|e| format!("filter.sensor_model.{e}"))?;
+        f.recovery
+            .validate()
+            .map_err(|e| format!("filter.recovery.{e}"))?;
+        f.kld.validate().map_err(|e| format!("filter.kld.{e}"))?;
         if !(self.map.size_m > 0.0
             && self.map.meters_per_cell > 0.0
             && self.map.size_m / self.map.meters_per_cell <= 20000.0)

@@ -53,6 +53,10 @@ enum Command {
         /// `botlab replay FILE.ron`).
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Do not tell the stack the start pose: global localization (the scenario
+        /// must be in localization mode).
+        #[arg(long)]
+        unknown_start: bool,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -459,6 +463,16 @@ fn run(scenario: Option<PathBuf>, opts: RunOptions, threads: Option<usize>) -> R
         m.odometry_error_mean_m,
         m.odometry_error_max_m
     );
+    let l = &m.localization;
+    println!(
+        "localization: converged at {:?} s, lost at {:?} s, {} particles injected, particles {}..{}, fit mean {:.3}",
+        l.converged_at_s,
+        l.lost_at_s,
+        l.injected_particles,
+        l.particles_min,
+        l.particles_max,
+        l.fit_mean
+    );
     if let (Some(state), Some(explored), Some(home)) =
         (m.exploration_state, m.explored_fraction, m.home_error_m)
     {
@@ -491,6 +505,7 @@ fn main() -> ExitCode {
             threads,
             models,
             record,
+            unknown_start,
             quiet,
         }) => run(
             scenario,
@@ -501,6 +516,7 @@ fn main() -> ExitCode {
                 report_models: models == Models::Report,
                 progress: !quiet,
                 record,
+                unknown_start,
             },
             threads,
         )

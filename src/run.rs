@@ -16,15 +16,16 @@ use crate::exploration::plugin::Exploration;
 use crate::exploration::{ExplorationState, Explorer};
 use crate::geometry::Pose2;
 use crate::geometry::{StampedPose, interpolate_track};
-use crate::localization::plugin::ParticleSet;
+use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::OccupancyGrid;
 use crate::mapping::plugin::OccupancyMap;
 use crate::output::coverage::{explored_fraction, reachable_area};
+use crate::output::localization::{LocalizationMetrics, summarize, write_localization_csv};
 use crate::output::metrics::error_stats;
 use crate::output::record::RunRecord;
 use crate::output::render::{
-    FRONTIER_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR, SLAM_POSE_COLOR,
-    TRUE_POSE_COLOR,
+    FRONTIER_COLOR, LOST_POSE_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR,
+    SLAM_POSE_COLOR, TRUE_POSE_COLOR,
 };
 use crate::output::tum::write_tum;
 use crate::planning::plugin::PathPlan;
@@ -49,6 +50,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Write the run's sensor stream (scans, odometry, truth) to this RON recording.
     pub record: Option<PathBuf>,
+    /// Do not tell the stack the start pose (global localization; localization mode).
+    pub unknown_start: bool,
 }
 
 /// The figures of a run, written to `metrics.json`.
@@ -101,6 +104,27 @@ pub struct Metrics {
     pub frontier_targets: Option<u32>,
     /// Paths planned (first plans and replans).
     pub plans: u64,
+    /// The filter's confidence: convergence, lost episodes, injection, particle counts.
+    pub localization: LocalizationMetrics,
+    /// What the simulator's faults did (None without faults).
+    pub faults: Option<FaultMetrics>,
+}
+
+/// What the simulator's faults did, in `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultMetrics {
+    /// Kidnaps carried out: time (s) and true displacement (dx m, dy m, dtheta rad).
+    pub kidnaps: Vec<(f64, f64, f64, f64)>,
+    /// Kidnaps refused (destination in a wall).
+    pub kidnaps_skipped: u32,
+    /// Odometry spikes applied.
+    pub wheel_slips: u32,
+    /// Turns withheld by lidar dropouts.
+    pub dropped_scans: u64,
+    /// Beams replaced by spurious short ranges.
+    pub spurious_beams: u64,
+    /// Times the true world changed (obstacles), s.
+    pub world_changes_s: Vec<f64>,
 }
 
 /// The stack configuration after the command-line overrides.
@@ -138,11 +162,21 @@ pub fn build_scenario_app(
         scenario.lidar,
         seed,
     )
+    .and_then(|sim| sim.with_faults(scenario.faults.clone()))
     .map_err(anyhow::Error::msg)
     .context("setting up the simulator")?;
+    let config = effective_stack(scenario, opts);
+    let start_known = scenario.start_known && !opts.unknown_start;
+    if !start_known && config.mode != crate::app::Mode::Localization {
+        anyhow::bail!(
+            "{}: an unknown start (global localization) needs stack.mode: Localization",
+            scenario.name
+        );
+    }
     let setup = StackSetup {
-        config: effective_stack(scenario, opts),
+        config,
         start: scenario.start,
+        start_known,
         seed,
         prior_map: scenario
             .prior_grid()
@@ -315,6 +349,37 @@ pub fn collect_metrics(
         exploration_state: explorer.map(|e| e.state),
         frontier_targets: explorer.map(|e| e.targets_chosen),
         plans: w.resource::<PathPlan>().plans,
+        localization: summarize(
+            w.resource::<FilterHealth>(),
+            &record.quality,
+            &record.estimates,
+            &record.truth,
+        ),
+        faults: w
+            .get_resource::<SimState>()
+            .filter(|_| !scenario.faults.is_empty())
+            .map(|s| {
+                let f = s.sim.fault_stats();
+                FaultMetrics {
+                    kidnaps: f
+                        .kidnaps
+                        .iter()
+                        .map(|(t, a, b)| {
+                            (
+                                *t,
+                                b.x - a.x,
+                                b.y - a.y,
+                                crate::geometry::wrap_angle(b.theta - a.theta),
+                            )
+                        })
+                        .collect(),
+                    kidnaps_skipped: f.kidnaps_skipped,
+                    wheel_slips: f.wheel_slips,
+                    dropped_scans: f.dropped_scans,
+                    spurious_beams: f.spurious_beams,
+                    world_changes_s: f.world_changes.clone(),
+                }
+            }),
     }
 }
 
@@ -333,6 +398,12 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
         &dir.join("odometry.tum"),
         &resample_track(&record.odometry, &record.estimates),
     )?;
+    write_localization_csv(
+        &dir.join("localization.csv"),
+        &record.quality,
+        &record.estimates,
+        &record.truth,
+    )?;
     crate::mapping::map_file::write_map(map, &dir.join("map.map"))?;
     crate::mapping::ros_map::write_pgm_yaml(map, &dir.join("map.pgm"), &dir.join("map.yaml"))?;
     let mut img = MapImage::new(map, 3);
@@ -340,6 +411,17 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
     img.draw_track(&poses(&record.truth), TRUE_POSE_COLOR);
     img.draw_track(&poses(&record.odometry), ODOMETRY_COLOR);
     img.draw_track(&poses(&record.estimates), SLAM_POSE_COLOR);
+    // Estimates made while searching or lost, over the track.
+    let doubtful: Vec<(f64, f64)> = record
+        .quality
+        .iter()
+        .filter(|q| q.state != crate::app::LocalizationState::Tracking)
+        .filter_map(|q| {
+            let i = record.estimates.partition_point(|e| e.t < q.time_s);
+            record.estimates.get(i).map(|e| (e.pose.x, e.pose.y))
+        })
+        .collect();
+    img.draw_points(&doubtful, LOST_POSE_COLOR, 1);
     let particles = &w.resource::<ParticleSet>().0;
     let pts: Vec<(f64, f64)> = (0..particles.len())
         .map(|i| (particles.x[i], particles.y[i]))

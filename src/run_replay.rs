@@ -93,6 +93,7 @@ pub fn build_replay_app(stream: SensorStream, opts: &ReplayOptions, ambiguity: L
     let setup = StackSetup {
         config: opts.stack.clone(),
         start,
+        start_known: true,
         seed: opts.seed,
         prior_map: opts.map.clone(),
     };

@@ -15,6 +15,7 @@ use crate::control::Waypoint;
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
 use crate::sim::diff_drive::RobotConfig;
+use crate::sim::faults::FaultsConfig;
 use crate::sim::lidar_sim::LidarConfig;
 use crate::sim::wheel_odometry::OdometryNoiseConfig;
 use crate::sim::world::AsciiWorld;
@@ -118,9 +119,20 @@ pub struct Scenario {
     /// saved map for SLAM to continue.
     #[serde(default)]
     pub prior_map: Option<String>,
+    /// The stack is told the start pose. Default true; false is a global start: the
+    /// particles spread over the map's free space (localization mode only).
+    #[serde(default = "yes")]
+    pub start_known: bool,
+    /// Faults of the simulated robot and world (see `sim::faults`). Default none.
+    #[serde(default)]
+    pub faults: FaultsConfig,
     /// Directory the scenario was read from (paths resolve against it).
     #[serde(skip)]
     pub base_dir: PathBuf,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// A scenario that failed to load, with the file and place.
@@ -208,6 +220,13 @@ impl Scenario {
             .validate()
             .map_err(field("odometry_noise"))?;
         self.stack.validate().map_err(field("stack"))?;
+        self.faults.validate().map_err(field("faults"))?;
+        if !self.start_known && self.stack.mode != crate::app::Mode::Localization {
+            return Err((
+                "start_known".into(),
+                "false (a global start) needs stack.mode: Localization".into(),
+            ));
+        }
         if let WorldSource::Ascii(a) = &self.world {
             a.validate().map_err(field("world"))?;
         }

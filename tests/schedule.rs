@@ -56,6 +56,7 @@ fn localization_mode_keeps_the_map_frozen() {
     let setup = StackSetup {
         config,
         start: s.start,
+        start_known: true,
         seed: 3,
         prior_map: Some(grid.clone()),
     };

@@ -6,7 +6,7 @@ use bevy_ecs::prelude::*;
 use serde::Serialize;
 
 use super::rtr::{RtrController, RtrPhase, Waypoint};
-use crate::app::{CommandOut, PoseEstimate, StackSetup};
+use crate::app::{CommandOut, LocalizationState, PoseEstimate, StackSetup};
 use crate::config::StackConfig;
 use crate::schedule::{RobotSystems, Tick};
 use crate::sensor::VelocityCommand;
@@ -68,6 +68,11 @@ fn follow_waypoints(
 ) {
     out.0 = VelocityCommand::default();
     if !estimate.valid {
+        // No pose to steer by: turn in place while the filter searches (safe for a
+        // disc, and it shows the lidar the room from changing headings).
+        if estimate.state != LocalizationState::Tracking {
+            out.0.angular_radps = config.controller.search_turn_radps;
+        }
         return;
     }
     let mission = &mut *mission;

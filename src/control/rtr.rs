@@ -36,6 +36,10 @@ pub struct RtrConfig {
     /// While translating, a heading error beyond this sends the controller back to
     /// rotating in place, rad. Default 0.6.
     pub max_drive_heading_error_rad: f64,
+    /// Turn rate while the pose estimate is not valid (global localization, lost),
+    /// rad/s: the robot turns in place, which its disc can always do without touching
+    /// anything, and never drives blind. 0 stands still. Default 0.1 (the saturation).
+    pub search_turn_radps: f64,
 }
 
 impl Default for RtrConfig {
@@ -49,6 +53,7 @@ impl Default for RtrConfig {
             face_tolerance_rad: 0.03,
             heading_tolerance_rad: 0.03,
             max_drive_heading_error_rad: 0.6,
+            search_turn_radps: 0.1,
         }
     }
 }
@@ -68,7 +73,8 @@ impl RtrConfig {
                 "max_drive_heading_error_rad",
                 self.max_drive_heading_error_rad,
             ),
-        ])
+        ])?;
+        crate::config::require_non_negative(&[("search_turn_radps", self.search_turn_radps)])
     }
 }
 

@@ -1,16 +1,21 @@
 //! Localization: the particle filter (`Predict`, `Weigh`, `Resample`, `Estimate`
 //! stages). The algorithm files are plain functions; `plugin.rs` adapts them.
 
+pub mod free_space;
+pub mod kld;
 pub mod motion_model;
 pub mod particles;
 pub mod plugin;
+pub mod recovery;
 pub mod report_baseline;
 pub mod resample;
 pub mod rng;
 pub mod scan_points;
 pub mod sensor_model;
 
+pub use kld::KldConfig;
 pub use motion_model::ActionModelConfig;
 pub use particles::Particles;
+pub use recovery::RecoveryConfig;
 pub use resample::ResamplePolicy;
 pub use sensor_model::{SensorModel, SensorModelConfig};

@@ -68,6 +68,17 @@ pub fn resample(
     scratch: &mut Particles,
 ) {
     let n = particles.len();
+    resample_to(particles, n, rng, indices, scratch);
+}
+
+/// Resamples `particles` in place to `n` particles (equal weights afterwards).
+pub fn resample_to(
+    particles: &mut Particles,
+    n: usize,
+    rng: &mut impl Rng,
+    indices: &mut Vec<usize>,
+    scratch: &mut Particles,
+) {
     low_variance_indices(&particles.weight, n, rng, indices);
     scratch.x.clear();
     scratch.y.clear();
@@ -77,9 +88,11 @@ pub fn resample(
         scratch.y.push(particles.y[i]);
         scratch.theta.push(particles.theta[i]);
     }
+    scratch.weight.resize(n, 0.0);
     std::mem::swap(&mut particles.x, &mut scratch.x);
     std::mem::swap(&mut particles.y, &mut scratch.y);
     std::mem::swap(&mut particles.theta, &mut scratch.theta);
+    std::mem::swap(&mut particles.weight, &mut scratch.weight);
     particles.reset_weights();
 }
 

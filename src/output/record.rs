@@ -6,6 +6,7 @@ use bevy_ecs::prelude::*;
 
 use crate::app::{PoseEstimate, SensorInbox};
 use crate::geometry::StampedPose;
+use crate::localization::plugin::{FilterHealth, FilterQuality};
 use crate::schedule::{RobotSystems, Tick};
 
 /// Everything recorded during a run, time-sorted.
@@ -21,6 +22,8 @@ pub struct RunRecord {
     pub scans: Vec<crate::sensor::Scan>,
     /// Keep the scans (off by default: they are most of a run's data).
     pub keep_scans: bool,
+    /// The filter's figures at each weighed scan (`localization.csv`).
+    pub quality: Vec<FilterQuality>,
 }
 
 fn push_sorted(track: &mut Vec<StampedPose>, p: StampedPose) {
@@ -30,7 +33,15 @@ fn push_sorted(track: &mut Vec<StampedPose>, p: StampedPose) {
 }
 
 /// Appends this tick's estimate, odometry and truth.
-fn record_run(inbox: Res<SensorInbox>, estimate: Res<PoseEstimate>, mut record: ResMut<RunRecord>) {
+fn record_run(
+    inbox: Res<SensorInbox>,
+    estimate: Res<PoseEstimate>,
+    health: Res<FilterHealth>,
+    mut record: ResMut<RunRecord>,
+) {
+    if health.fresh {
+        record.quality.push(health.latest);
+    }
     if estimate.fresh {
         push_sorted(
             &mut record.estimates,

@@ -40,6 +40,8 @@ pub const SLAM_POSE_COLOR: [u8; 3] = [120, 40, 200];
 pub const PATH_COLOR: [u8; 3] = [0, 150, 0];
 /// Particles: blue.
 pub const PARTICLE_COLOR: [u8; 3] = [0, 90, 255];
+/// Estimates made while the filter was not Tracking (searching or lost): magenta.
+pub const LOST_POSE_COLOR: [u8; 3] = [230, 0, 200];
 /// Frontier cells: cyan.
 pub const FRONTIER_COLOR: [u8; 3] = [0, 200, 210];
 

@@ -1,0 +1,470 @@
+//! Confidence, the `lost` state, and recovery by augmented MCL.
+//!
+//! **Quality figures** of each weighed scan:
+//! - effective sample size `N_eff = 1 / Σ wᵢ²` after weighing (see `particles.rs`);
+//! - the *fit*: the share of the scan's hit beams whose endpoint, placed at the pose
+//!   estimate, lies within `fit_distance_m` of an occupied cell of the map (distance to
+//!   the cell's square);
+//! - the *spread*: weighted position standard deviation `√(σx² + σy²)` and the circular
+//!   heading deviation `√(-2 ln R)`, `R = |Σ wᵢ e^{iθᵢ}|`;
+//! - the per-beam predictive likelihood `w_avg = (Σᵢ wᵢ p(z | xᵢ))^{1/K}` (prior weights
+//!   `wᵢ`, `K` the hit beams): the K-th root keeps it in `(0, 1]` whatever the beam
+//!   count, so a scan of 300 beams does not swing it by e^±20 from one scan to the next.
+//!
+//! **Augmented MCL** (Thrun, Burgard, Fox, *Probabilistic Robotics*, table 8.3): with
+//! `0 < α_slow ≪ α_fast`, after each scan
+//! `w_slow ← w_slow + α_slow (w_avg − w_slow)`, `w_fast ← w_fast + α_fast (w_avg − w_fast)`,
+//! and at the next resampling each new particle is, with probability
+//! `p = max(0, 1 − w_fast / w_slow)`, a pose drawn uniformly over the free space instead
+//! of a copy. A sudden fall of the likelihood (kidnapping) makes `w_fast` drop below the
+//! slowly moving `w_slow` and injects; steady tracking keeps `w_fast ≈ w_slow` and
+//! injects none. Probabilities below `min_injection` inject nothing (a dead band, so
+//! the ordinary swings of the likelihood do not scatter particles over the map). Both
+//! averages start at the first scan's `w_avg`, and restart at the `w_avg` of the scan
+//! that converges.
+//!
+//! **Re-seeding**: random injection of at most N particles a scan almost never lands
+//! near the truth when the likelihood of 300 beams is this sharp (a pose within 5 cm
+//! and 3° is about 1e-5 of the Looper arena's pose space; measured, the filter settled
+//! on a nearly symmetric wrong pose instead). So on becoming Lost, and every
+//! `reseed_period_s` while Lost or Searching, the filter adds `initial_particles`
+//! uniform poses to the set, as at a global start; the next resampling brings the count
+//! back.
+//!
+//! **States**: `Searching` (global start: no estimate yet), `Tracking` and `Lost`.
+//! With `r = w_fast / w_slow`, a scan is *bad* when its fit is below `lost_fit` or
+//! augmented MCL injects at it (`1 − r ≥ min_injection`: the likelihood fell well
+//! below its long-term average); Tracking becomes Lost after `lost_scans` bad scans in
+//! a row. Searching or Lost becomes Tracking after `converged_scans` scans in a row
+//! whose spread is below `converged_spread_m` and `converged_heading_rad`, whose fit is
+//! at least `converged_fit`, and with `r ≥ converged_ratio` (the likelihood is back at
+//! its long-term level: a nearly symmetric wrong pose of the hexagonal Looper arena
+//! fits 0.94 of the beams but has r ≈ 0.9). The estimate is valid only while Tracking.
+//! The fit is the robust figure (a share, so 10 % of wild beams cost 10 %); the ratio
+//! catches a cloud that jumped to a nearly fitting wrong pose.
+
+use serde::{Deserialize, Serialize};
+
+use super::particles::Particles;
+use crate::app::LocalizationState;
+use crate::geometry::Pose2;
+use crate::localization::scan_points::ScanPoints;
+use crate::mapping::GridGeometry;
+
+/// Global localization, lost detection and recovery (localization mode only: on a map
+/// being built a poor fit means new ground, not a lost robot).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecoveryConfig {
+    /// Particles drawn over the free space for a global start; the first resampling
+    /// brings the count back to `particles` (or the KLD bound). Default 50000: about
+    /// 2800 per m² of the 18 m² Dungeon arena, over all headings.
+    pub initial_particles: usize,
+    /// Free space keeps this far from occupied cell centres, m. Default 0.1 (the MBot's
+    /// radius less half a cell).
+    pub clearance_m: f64,
+    /// A beam fits when its endpoint lies within this of an obstacle, m. Default 0.05
+    /// (one cell, the likelihood field's σ): measured at the truth, the real drive-square
+    /// and Sweep logs fit 0.9-1.0, a simulated scan 1.0, and 0.13 m off 0.9 at most.
+    pub fit_distance_m: f64,
+    /// Tracking becomes Lost below this fit. Default 0.5 (the Looper with 10 % spurious
+    /// ranges and an unmapped box still fits 0.66 or more).
+    pub lost_fit: f64,
+    /// ... for this many scans in a row. Default 3.
+    pub lost_scans: u32,
+    /// Searching or Lost becomes Tracking at this fit or more. Default 0.9.
+    pub converged_fit: f64,
+    /// ... with the position spread below this, m. Default 0.05.
+    pub converged_spread_m: f64,
+    /// ... and the heading spread below this, rad. Default 0.1.
+    pub converged_heading_rad: f64,
+    /// ... and `w_fast / w_slow` at least this. Default 0.95.
+    pub converged_ratio: f64,
+    /// ... for this many scans in a row. Default 5 (a cloud collapsed on a few samples
+    /// of the global start is tight at once but still a few cm off; 0.5 s of roughening
+    /// refines it).
+    pub converged_scans: u32,
+    /// Augmented MCL's slow average rate. Default 0.005 (a 20 s memory at 10 Hz).
+    pub alpha_slow: f64,
+    /// Augmented MCL's fast average rate. Default 0.2 (0.5 s).
+    pub alpha_fast: f64,
+    /// While Lost or Searching, `initial_particles` uniform poses are added this often,
+    /// s (and on becoming Lost). Default 3.
+    pub reseed_period_s: f64,
+    /// Inject random particles (augmented MCL). Default true.
+    pub inject: bool,
+    /// Injection probabilities below this inject nothing. Default 0.3: in tracking the
+    /// per-beam likelihood moves by up to ±20 % as the view changes, and spurious
+    /// ranges or an unmapped box lower it by as much (measured on the faults Looper:
+    /// p at most 0.24), while a kidnapping drives p past 0.3 within 0.2 s.
+    pub min_injection: f64,
+    /// Position jitter added after resampling while not Tracking, m (roughening, so a
+    /// cloud that collapsed on a few samples still refines). Default 0.01.
+    pub search_jitter_xy_m: f64,
+    /// Heading jitter while not Tracking, rad. Default 0.01.
+    pub search_jitter_theta_rad: f64,
+}
+
+impl Default for RecoveryConfig {
+    fn default() -> Self {
+        Self {
+            initial_particles: 50_000,
+            clearance_m: 0.1,
+            fit_distance_m: 0.05,
+            lost_fit: 0.5,
+            lost_scans: 3,
+            converged_fit: 0.9,
+            converged_spread_m: 0.05,
+            converged_heading_rad: 0.1,
+            converged_ratio: 0.95,
+            converged_scans: 5,
+            reseed_period_s: 3.0,
+            alpha_slow: 0.005,
+            alpha_fast: 0.2,
+            inject: true,
+            min_injection: 0.3,
+            search_jitter_xy_m: 0.01,
+            search_jitter_theta_rad: 0.01,
+        }
+    }
+}
+
+impl RecoveryConfig {
+    /// Checks the values; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.initial_particles == 0 {
+            return Err("initial_particles must be > 0".into());
+        }
+        crate::config::require_positive(&[
+            ("fit_distance_m", self.fit_distance_m),
+            ("converged_spread_m", self.converged_spread_m),
+            ("converged_heading_rad", self.converged_heading_rad),
+            ("alpha_slow", self.alpha_slow),
+            ("alpha_fast", self.alpha_fast),
+            ("reseed_period_s", self.reseed_period_s),
+            ("converged_ratio", self.converged_ratio),
+        ])?;
+        crate::config::require_non_negative(&[
+            ("clearance_m", self.clearance_m),
+            ("search_jitter_xy_m", self.search_jitter_xy_m),
+            ("search_jitter_theta_rad", self.search_jitter_theta_rad),
+        ])?;
+        for (name, v) in [
+            ("lost_fit", self.lost_fit),
+            ("converged_fit", self.converged_fit),
+            ("min_injection", self.min_injection),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("{name} must be in [0, 1] (got {v})"));
+            }
+        }
+        if !(self.alpha_slow < self.alpha_fast && self.alpha_fast <= 1.0) {
+            return Err("alpha_slow < alpha_fast <= 1 is required".into());
+        }
+        if self.lost_fit > self.converged_fit {
+            return Err("lost_fit must not exceed converged_fit".into());
+        }
+        if self.lost_scans == 0 || self.converged_scans == 0 {
+            return Err("lost_scans and converged_scans must be >= 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// Augmented MCL's short- and long-term averages of the per-beam likelihood.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LikelihoodAverages {
+    /// Long-term average.
+    pub w_slow: f64,
+    /// Short-term average.
+    pub w_fast: f64,
+    started: bool,
+}
+
+impl LikelihoodAverages {
+    /// Takes one scan's `w_avg`.
+    pub fn update(&mut self, w_avg: f64, cfg: &RecoveryConfig) {
+        if !w_avg.is_finite() {
+            return;
+        }
+        if !self.started {
+            self.restart(w_avg);
+            return;
+        }
+        self.w_slow += cfg.alpha_slow * (w_avg - self.w_slow);
+        self.w_fast += cfg.alpha_fast * (w_avg - self.w_fast);
+    }
+
+    /// Both averages set to `w_avg`.
+    pub fn restart(&mut self, w_avg: f64) {
+        self.w_slow = w_avg;
+        self.w_fast = w_avg;
+        self.started = true;
+    }
+
+    /// `max(0, 1 − w_fast / w_slow)`, or 0 under `min_injection`.
+    pub fn injection_probability(&self, cfg: &RecoveryConfig) -> f64 {
+        if !(self.w_slow > 0.0) {
+            return 0.0;
+        }
+        let p = (1.0 - self.w_fast / self.w_slow).max(0.0);
+        if p < cfg.min_injection { 0.0 } else { p }
+    }
+}
+
+/// `ln w_avg` of a scan: `(1/K) ln Σᵢ wᵢ exp(lᵢ)` with `lᵢ` the particles' log
+/// likelihoods, `wᵢ` their weights before this scan (log-sum-exp, so nothing
+/// underflows). `None` without beams or particles.
+pub fn log_per_beam_likelihood(weights: &[f64], log_l: &[f64], beams: usize) -> Option<f64> {
+    let max = log_l.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    if beams == 0 || !max.is_finite() {
+        return None;
+    }
+    let total: f64 = weights
+        .iter()
+        .zip(log_l)
+        .map(|(w, l)| w * (l - max).exp())
+        .sum();
+    let wsum: f64 = weights.iter().sum();
+    (total > 0.0 && wsum > 0.0).then(|| (max + (total / wsum).ln()) / beams as f64)
+}
+
+/// Weighted position spread `√(σx² + σy²)` (m) and circular heading spread (rad).
+pub fn spread(p: &Particles) -> (f64, f64) {
+    let m = p.mean_pose();
+    let (mut vxy, mut s, mut c, mut total) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..p.len() {
+        let w = p.weight[i];
+        vxy += w * ((p.x[i] - m.x).powi(2) + (p.y[i] - m.y).powi(2));
+        s += w * p.theta[i].sin();
+        c += w * p.theta[i].cos();
+        total += w;
+    }
+    if !(total > 0.0) {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let r = (s.hypot(c) / total).clamp(1e-300, 1.0);
+    ((vxy / total).sqrt(), (-2.0 * r.ln()).sqrt())
+}
+
+/// Share of the hit beams of `scan` whose endpoint at `pose` is within `fit_m` of an
+/// obstacle, given `distance_m` (per cell, to the nearest occupied cell centre) on
+/// `geometry`. Endpoints off the map do not fit. `None` without hit beams.
+pub fn scan_fit(
+    geometry: &GridGeometry,
+    distance_m: &[f32],
+    pose: &Pose2,
+    scan: &ScanPoints,
+    fit_m: f64,
+) -> Option<f64> {
+    let (s, c) = pose.theta.sin_cos();
+    // Distance to the cell's square, not its centre: half a cell less.
+    let limit = fit_m + 0.5 * geometry.meters_per_cell;
+    let (mut hits, mut fits) = (0usize, 0usize);
+    for i in (0..scan.len()).filter(|&i| scan.hit[i]) {
+        hits += 1;
+        let x = pose.x + c * scan.end_x[i] - s * scan.end_y[i];
+        let y = pose.y + s * scan.end_x[i] + c * scan.end_y[i];
+        if let Some(k) = geometry.index(geometry.cell_of(x, y))
+            && (distance_m[k] as f64) <= limit
+        {
+            fits += 1;
+        }
+    }
+    (hits > 0).then(|| fits as f64 / hits as f64)
+}
+
+/// The state machine of the module doc: counts of good and bad scans in a row.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateMachine {
+    /// The state.
+    pub state: LocalizationState,
+    good: u32,
+    bad: u32,
+}
+
+impl StateMachine {
+    /// Starting in `state`.
+    pub fn new(state: LocalizationState) -> Self {
+        Self {
+            state,
+            good: 0,
+            bad: 0,
+        }
+    }
+
+    /// Takes one scan's fit, spread and `r = w_fast / w_slow`; returns the new state.
+    pub fn update(
+        &mut self,
+        fit: f64,
+        spread_m: f64,
+        spread_rad: f64,
+        ratio: f64,
+        cfg: &RecoveryConfig,
+    ) -> LocalizationState {
+        use LocalizationState::*;
+        match self.state {
+            Tracking => {
+                let bad = fit < cfg.lost_fit || 1.0 - ratio >= cfg.min_injection;
+                self.bad = if bad { self.bad + 1 } else { 0 };
+                if self.bad >= cfg.lost_scans {
+                    self.state = Lost;
+                    self.bad = 0;
+                    self.good = 0;
+                }
+            }
+            Searching | Lost => {
+                let converged = ratio >= cfg.converged_ratio
+                    && fit >= cfg.converged_fit
+                    && spread_m <= cfg.converged_spread_m
+                    && spread_rad <= cfg.converged_heading_rad;
+                self.good = if converged { self.good + 1 } else { 0 };
+                if self.good >= cfg.converged_scans {
+                    self.state = Tracking;
+                    self.good = 0;
+                    self.bad = 0;
+                }
+            }
+        }
+        self.state
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mapping::Cell;
+    use crate::mapping::OccupancyGrid;
+    use crate::mapping::distance_grid::distance_transform;
+
+    #[test]
+    fn averages_follow_thrun_and_inject_only_on_a_fall() {
+        let cfg = RecoveryConfig::default();
+        let mut a = LikelihoodAverages::default();
+        let cfg = RecoveryConfig {
+            min_injection: 0.0,
+            ..cfg
+        };
+        for _ in 0..100 {
+            a.update(0.8, &cfg);
+        }
+        assert_eq!(a.injection_probability(&cfg), 0.0);
+        // A kidnap: the per-beam likelihood falls to 0.2.
+        a.update(0.2, &cfg);
+        // w_fast = 0.8 + 0.2 (0.2 - 0.8) = 0.68, w_slow = 0.8 - 0.003 = 0.797.
+        assert!((a.w_fast - 0.68).abs() < 1e-12 && (a.w_slow - 0.797).abs() < 1e-12);
+        let p = a.injection_probability(&cfg);
+        assert!((p - (1.0 - 0.68 / 0.797)).abs() < 1e-12, "{p}");
+        for _ in 0..10 {
+            a.update(0.2, &cfg);
+        }
+        assert!(a.injection_probability(&cfg) > 0.6);
+        // A rise never injects.
+        a.restart(0.2);
+        a.update(0.9, &cfg);
+        assert_eq!(a.injection_probability(&cfg), 0.0);
+    }
+
+    #[test]
+    fn per_beam_likelihood_is_the_kth_root_of_the_weighted_mean() {
+        // Two particles, equal weights, likelihoods e^-10 and e^-20 over 10 beams.
+        let l = log_per_beam_likelihood(&[0.5, 0.5], &[-10.0, -20.0], 10).unwrap();
+        let want = (0.5 * ((-10f64).exp() + (-20f64).exp())).ln() / 10.0;
+        assert!((l - want).abs() < 1e-12);
+        // Far below f64's range still works.
+        let deep = log_per_beam_likelihood(&[1.0], &[-5000.0], 500).unwrap();
+        assert!((deep + 10.0).abs() < 1e-9);
+        assert!(log_per_beam_likelihood(&[1.0], &[-1.0], 0).is_none());
+    }
+
+    #[test]
+    fn spread_of_a_point_cloud_and_a_ring() {
+        let mut p = Particles::at_pose(4, Pose2::new(1.0, 1.0, 0.5));
+        assert_eq!(spread(&p).0, 0.0);
+        assert!(spread(&p).1 < 1e-6);
+        p.x = vec![0.0, 2.0, 1.0, 1.0];
+        p.y = vec![1.0, 1.0, 0.0, 2.0];
+        p.theta = vec![0.0, 1.5708, 3.14159, -1.5708];
+        let (m, h) = spread(&p);
+        assert!((m - 1.0).abs() < 1e-12, "{m}");
+        assert!(h > 5.0, "uniform headings spread {h}");
+    }
+
+    #[test]
+    fn fit_counts_endpoints_near_walls() {
+        // A wall along x = 1 (cells x = 20 of 0.05 m); beams from the origin.
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: -1.0,
+            width: 40,
+            height: 40,
+            meters_per_cell: 0.05,
+        };
+        let mut m = OccupancyGrid::new(g);
+        for y in 0..40 {
+            m.set(Cell::new(20, y), 100);
+        }
+        let d = distance_transform(&g, |i| m.cells[i] > 0);
+        let scan = ScanPoints {
+            origin_x: vec![0.0; 4],
+            origin_y: vec![0.0; 4],
+            angle: vec![0.0; 4],
+            range: vec![1.0, 0.5, 1.02, 3.0],
+            end_x: vec![1.0, 0.5, 1.02, 3.0],
+            end_y: vec![0.1, 0.0, -0.2, 0.0],
+            hit: vec![true, true, true, false],
+        };
+        let at = Pose2::new(0.0, 0.0, 0.0);
+        let f = scan_fit(&g, &d, &at, &scan, 0.1).unwrap();
+        assert!((f - 2.0 / 3.0).abs() < 1e-12, "{f}");
+        // Turned 90°, nothing fits.
+        let turned = Pose2::new(0.0, 0.0, std::f64::consts::FRAC_PI_2);
+        assert_eq!(scan_fit(&g, &d, &turned, &scan, 0.1), Some(0.0));
+    }
+
+    #[test]
+    fn states_need_runs_of_scans() {
+        use LocalizationState::*;
+        let cfg = RecoveryConfig::default();
+        // (fit, spread m, ratio) of each scan and the state after it.
+        let good = (0.95, 0.02, 1.0);
+        let mut scans = vec![
+            (good, Searching),
+            (good, Searching),
+            ((0.95, 0.5, 1.0), Searching),
+        ];
+        // The spread scan broke the run: `converged_scans` good ones are needed again.
+        for k in 1..=cfg.converged_scans {
+            scans.push((
+                good,
+                if k == cfg.converged_scans {
+                    Tracking
+                } else {
+                    Searching
+                },
+            ));
+        }
+        // `lost_scans` bad fits in a row lose it; a good fit alone does not bring it back.
+        for k in 1..=cfg.lost_scans {
+            scans.push((
+                (0.1, 0.02, 1.0),
+                if k == cfg.lost_scans { Lost } else { Tracking },
+            ));
+        }
+        scans.push((good, Lost));
+        let mut s = StateMachine::new(Searching);
+        for (i, ((fit, m, r), want)) in scans.into_iter().enumerate() {
+            assert_eq!(s.update(fit, m, 0.02, r, &cfg), want, "scan {i}");
+        }
+        // Injecting scans (r = 0.6) are bad however well they fit; r = 0.9 never converges.
+        let mut t = StateMachine::new(Tracking);
+        for _ in 0..cfg.lost_scans {
+            t.update(1.0, 0.01, 0.01, 0.6, &cfg);
+        }
+        assert_eq!(t.state, Lost);
+        for _ in 0..10 {
+            t.update(1.0, 0.01, 0.01, 0.9, &cfg);
+        }
+        assert_eq!(t.state, Lost);
+    }
+}
