@@ -31,6 +31,7 @@ use crate::output::tum::write_tum;
 use crate::planning::plugin::PathPlan;
 use crate::scenario::{Scenario, Task};
 use crate::schedule::TICK_PERIOD_S;
+use crate::sim::faults::FaultStats;
 use crate::sim::plugin::{SimPlugin, SimState};
 use crate::sim::simulator::Simulator;
 use crate::sim::world::World as TrueWorld;
@@ -107,24 +108,7 @@ pub struct Metrics {
     /// The filter's confidence: convergence, lost episodes, injection, particle counts.
     pub localization: LocalizationMetrics,
     /// What the simulator's faults did (None without faults).
-    pub faults: Option<FaultMetrics>,
-}
-
-/// What the simulator's faults did, in `metrics.json`.
-#[derive(Clone, Debug, Serialize)]
-pub struct FaultMetrics {
-    /// Kidnaps carried out: time (s) and true displacement (dx m, dy m, dtheta rad).
-    pub kidnaps: Vec<(f64, f64, f64, f64)>,
-    /// Kidnaps refused (destination in a wall).
-    pub kidnaps_skipped: u32,
-    /// Odometry spikes applied.
-    pub wheel_slips: u32,
-    /// Turns withheld by lidar dropouts.
-    pub dropped_scans: u64,
-    /// Beams replaced by spurious short ranges.
-    pub spurious_beams: u64,
-    /// Times the true world changed (obstacles), s.
-    pub world_changes_s: Vec<f64>,
+    pub faults: Option<FaultStats>,
 }
 
 /// The stack configuration after the command-line overrides.
@@ -358,28 +342,7 @@ pub fn collect_metrics(
         faults: w
             .get_resource::<SimState>()
             .filter(|_| !scenario.faults.is_empty())
-            .map(|s| {
-                let f = s.sim.fault_stats();
-                FaultMetrics {
-                    kidnaps: f
-                        .kidnaps
-                        .iter()
-                        .map(|(t, a, b)| {
-                            (
-                                *t,
-                                b.x - a.x,
-                                b.y - a.y,
-                                crate::geometry::wrap_angle(b.theta - a.theta),
-                            )
-                        })
-                        .collect(),
-                    kidnaps_skipped: f.kidnaps_skipped,
-                    wheel_slips: f.wheel_slips,
-                    dropped_scans: f.dropped_scans,
-                    spurious_beams: f.spurious_beams,
-                    world_changes_s: f.world_changes.clone(),
-                }
-            }),
+            .map(|s| s.sim.fault_stats().clone()),
     }
 }
 

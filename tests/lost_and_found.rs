@@ -132,10 +132,10 @@ fn kidnapped_robot_is_lost_within_2_s_recovers_within_10_s_and_finishes_over_fiv
         let (m, rows) = run(&scenario, seed, "kidnap");
         let f = m.faults.as_ref().expect("fault figures");
         assert_eq!(f.kidnaps.len(), 1, "seed {seed}: the kidnap happened");
-        let (t_kidnap, dx, dy, dtheta) = f.kidnaps[0];
-        assert!(
-            (dx.hypot(dy) - 2.0).abs() < 1e-9 && (dtheta.abs() - 90f64.to_radians()).abs() < 1e-6
-        );
+        let (t_kidnap, from, to) = f.kidnaps[0];
+        let turn = botlab::geometry::wrap_angle(to.theta - from.theta);
+        assert!((from.distance(&to) - 2.0).abs() < 1e-9);
+        assert!((turn.abs() - 90f64.to_radians()).abs() < 1e-6);
         let l = &m.localization;
         let lost = *l.lost_at_s.first().expect("never lost");
         let recovered = settled_at(&rows, t_kidnap, 0.05).expect("never recovered");

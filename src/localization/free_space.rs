@@ -66,6 +66,49 @@ impl FreeSpace {
         ))
     }
 
+    /// Augmented MCL's injection: each particle is, with probability `p`, replaced by a
+    /// uniform pose. Marks the replaced ones in `mask` (sized to the set); returns how
+    /// many. One uniform per particle and a pose's draws for each replaced one.
+    pub fn inject(
+        &self,
+        particles: &mut Particles,
+        p: f64,
+        rng: &mut impl Rng,
+        mask: &mut Vec<bool>,
+    ) -> usize {
+        mask.resize(particles.len(), false);
+        let mut n = 0;
+        for i in 0..particles.len() {
+            let u: f64 = rng.random();
+            if u < p
+                && let Some(pose) = self.sample(rng)
+            {
+                (particles.x[i], particles.y[i], particles.theta[i]) = (pose.x, pose.y, pose.theta);
+                mask[i] = true;
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// A re-seed: appends `n` uniform poses, marks them in `mask`, and sets all weights
+    /// equal (the next scan weighs old and new alike).
+    pub fn add_uniform(
+        &self,
+        particles: &mut Particles,
+        n: usize,
+        rng: &mut impl Rng,
+        mask: &mut Vec<bool>,
+    ) {
+        let extra = self.particles(n, rng);
+        particles.x.extend_from_slice(&extra.x);
+        particles.y.extend_from_slice(&extra.y);
+        particles.theta.extend_from_slice(&extra.theta);
+        particles.weight.resize(particles.x.len(), 0.0);
+        particles.reset_weights();
+        mask.resize(particles.len(), true);
+    }
+
     /// `n` uniform particles, equal weights (empty when there is no free cell).
     pub fn particles(&self, n: usize, rng: &mut impl Rng) -> Particles {
         let mut p = Particles::default();
@@ -157,5 +200,23 @@ mod tests {
             none.particles(10, &mut Xoshiro256PlusPlus::seed_from_u64(1))
                 .is_empty()
         );
+    }
+
+    #[test]
+    fn injection_replaces_about_p_and_a_reseed_appends() {
+        let fs = FreeSpace::new(&map(), 0.15);
+        let mut p = Particles::at_pose(4000, Pose2::new(9.0, 9.0, 0.0));
+        let mut mask = Vec::new();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let n = fs.inject(&mut p, 0.25, &mut rng, &mut mask);
+        assert!((900..1100).contains(&n), "{n}");
+        assert_eq!(mask.iter().filter(|&&m| m).count(), n);
+        for i in 0..p.len() {
+            assert_eq!(mask[i], p.x[i] != 9.0, "particle {i}");
+        }
+        fs.add_uniform(&mut p, 100, &mut rng, &mut mask);
+        assert_eq!((p.len(), mask.len(), p.weight.len()), (4100, 4100, 4100));
+        assert!(mask[4000..].iter().all(|&m| m) && p.x[4000..].iter().all(|&x| x < 0.5));
+        assert!((p.weight.iter().sum::<f64>() - 1.0).abs() < 1e-9);
     }
 }

@@ -1,11 +1,13 @@
 //! Localization: the particle filter (`Predict`, `Weigh`, `Resample`, `Estimate`
 //! stages). The algorithm files are plain functions; `plugin.rs` adapts them.
 
+pub mod confidence;
 pub mod free_space;
 pub mod kld;
 pub mod motion_model;
 pub mod particles;
 pub mod plugin;
+pub mod quality;
 pub mod recovery;
 pub mod report_baseline;
 pub mod resample;

@@ -14,16 +14,13 @@
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
-use rand::RngExt;
-use rand_distr::{Distribution, Normal};
-use serde::Serialize;
-
+use super::confidence::Confidence;
 use super::free_space::FreeSpace;
 use super::motion_model::predict;
 use super::particles::Particles;
-use super::recovery::{
-    LikelihoodAverages, StateMachine, log_per_beam_likelihood, scan_fit, spread,
-};
+pub use super::quality::FilterQuality;
+use super::quality::log_per_beam_likelihood;
+use super::recovery::roughen;
 use super::resample::{low_variance_indices, resample_to};
 use super::rng::stream;
 use super::scan_points::ScanPoints;
@@ -32,8 +29,7 @@ use crate::app::{
     CurrentScan, LocalizationState, Mode, PoseEstimate, RunSeed, SensorInbox, StackSetup, TickClock,
 };
 use crate::config::StackConfig;
-use crate::geometry::{Pose2, StampedPose, interpolate_track, wrap_angle};
-use crate::mapping::distance_grid::distance_transform;
+use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::mapping::plugin::OccupancyMap;
 use crate::schedule::RobotSystems;
 
@@ -41,37 +37,6 @@ use crate::schedule::RobotSystems;
 const PURPOSE_INJECT: u64 = 3;
 const PURPOSE_JITTER: u64 = 4;
 const PURPOSE_KLD: u64 = 5;
-
-/// The filter's figures at one weighed scan (a row of `localization.csv`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct FilterQuality {
-    /// Time of the scan, s.
-    pub time_s: f64,
-    /// State after this scan.
-    pub state: LocalizationState,
-    /// Particles after resampling.
-    pub particles: usize,
-    /// Effective sample size after weighing.
-    pub neff: f64,
-    /// Share of hit beams within `fit_distance_m` of an obstacle at the estimate.
-    pub fit: f64,
-    /// Weighted position spread, m.
-    pub spread_m: f64,
-    /// Circular heading spread, rad.
-    pub spread_rad: f64,
-    /// `ln w_avg`, the per-beam log predictive likelihood.
-    pub log_likelihood_per_beam: f64,
-    /// Augmented MCL's long-term average.
-    pub w_slow: f64,
-    /// Augmented MCL's short-term average.
-    pub w_fast: f64,
-    /// Injection probability used at this scan's resampling.
-    pub injection_probability: f64,
-    /// Particles injected at this scan's resampling.
-    pub injected: usize,
-    /// True when the set was resampled.
-    pub resampled: bool,
-}
 
 /// The filter's confidence: the latest figures and the run's totals.
 #[derive(Resource, Clone, Debug, Default)]
@@ -113,16 +78,8 @@ pub struct FilterState {
     pub scans_weighed: u64,
     /// Resampling passes so far.
     pub resamples: u64,
-    /// Free space of the map (version) for injection.
-    free_space: Option<(u64, FreeSpace)>,
-    /// Distance to the nearest occupied cell, per cell, for the fit (map version).
-    fit_distances: Option<(u64, Vec<f32>)>,
-    averages: LikelihoodAverages,
-    machine: StateMachine,
-    /// Particles injected at this tick's resampling (excluded from its estimate).
-    injected: Vec<bool>,
-    /// When the set was last re-seeded over the free space (None: due now).
-    last_seed_s: Option<f64>,
+    /// Confidence, lost state and recovery.
+    confidence: Confidence,
 }
 
 /// How long odometry and known poses are kept, seconds.
@@ -253,10 +210,13 @@ fn weigh_particles(
         ..Default::default()
     };
     if let Some(l) = ln_w {
-        state.averages.update(l.exp(), &config.filter.recovery);
+        state
+            .confidence
+            .averages
+            .update(l.exp(), &config.filter.recovery);
     }
-    q.w_slow = state.averages.w_slow;
-    q.w_fast = state.averages.w_fast;
+    q.w_slow = state.confidence.averages.w_slow;
+    q.w_fast = state.confidence.averages.w_fast;
 }
 
 /// Resamples when the policy asks for it, when augmented MCL injects, or when the
@@ -272,7 +232,8 @@ fn resample_particles(
     mut health: ResMut<FilterHealth>,
 ) {
     let state = &mut *state;
-    state.injected.clear();
+    let conf = &mut state.confidence;
+    conf.injected.clear();
     if current.points.is_none() || config.mode == Mode::Mapping {
         return;
     }
@@ -280,7 +241,7 @@ fn resample_particles(
     let rec = &f.recovery;
     let localizing = config.mode == Mode::Localization;
     let p_inject = if localizing && rec.inject {
-        state.averages.injection_probability(rec)
+        conf.averages.injection_probability(rec)
     } else {
         0.0
     };
@@ -298,72 +259,36 @@ fn resample_particles(
     } else {
         f.particles
     };
-    health.latest.injection_probability = p_inject;
-    let searching = localizing && state.machine.state != LocalizationState::Tracking;
-    let reseed = searching
-        && state
-            .last_seed_s
-            .is_none_or(|t| current.time_s - t >= rec.reseed_period_s - 1e-9);
+    let q = &mut health.latest;
+    q.injection_probability = p_inject;
+    let reseed = localizing && conf.reseed_due(current.time_s, rec);
     if !(f.resample.should_resample(p) || p_inject > 0.0 || reseed || target != p.len()) {
-        health.latest.particles = p.len();
+        q.particles = p.len();
         return;
     }
     let mut rng = stream(seed.0, clock.tick, 2, 0);
     resample_to(p, target, &mut rng, &mut state.indices, &mut state.scratch);
     state.resamples += 1;
-    health.latest.resampled = true;
-    health.latest.particles = p.len();
+    (q.resampled, q.particles) = (true, p.len());
     if p_inject > 0.0 || reseed {
-        if state
-            .free_space
-            .as_ref()
-            .is_none_or(|(v, _)| *v != map.version)
-        {
-            state.free_space = Some((map.version, FreeSpace::new(&map.grid, rec.clearance_m)));
-        }
-        let free = &state.free_space.as_ref().expect("built above").1;
         let mut rng = stream(seed.0, clock.tick, PURPOSE_INJECT, 0);
-        state.injected.resize(p.len(), false);
-        if p_inject > 0.0 {
-            for i in 0..p.len() {
-                if rng.random::<f64>() < p_inject
-                    && let Some(pose) = free.sample(&mut rng)
-                {
-                    (p.x[i], p.y[i], p.theta[i]) = (pose.x, pose.y, pose.theta);
-                    state.injected[i] = true;
-                }
-            }
-        }
-        if reseed {
-            let extra = free.particles(rec.initial_particles, &mut rng);
-            p.x.extend_from_slice(&extra.x);
-            p.y.extend_from_slice(&extra.y);
-            p.theta.extend_from_slice(&extra.theta);
-            p.weight.resize(p.x.len(), 0.0);
-            p.reset_weights();
-            state.injected.resize(p.len(), true);
-            state.last_seed_s = Some(current.time_s);
-        }
-        let n = state.injected.iter().filter(|&&b| b).count();
-        health.latest.injected = n;
-        health.injected_total += n as u64;
+        let t = current.time_s;
+        q.injected = conf.inject(
+            p,
+            p_inject,
+            reseed,
+            &map.grid,
+            map.version,
+            t,
+            rec,
+            &mut rng,
+        );
+        health.injected_total += q.injected as u64;
     }
-    if localizing
-        && state.machine.state != LocalizationState::Tracking
-        && (rec.search_jitter_xy_m > 0.0 || rec.search_jitter_theta_rad > 0.0)
-    {
-        // Roughening: copies of one sample spread again, so the cloud can still refine.
-        let nxy = Normal::new(0.0, rec.search_jitter_xy_m).expect("validated std");
-        let nth = Normal::new(0.0, rec.search_jitter_theta_rad).expect("validated std");
+    if localizing && conf.searching() {
         let mut rng = stream(seed.0, clock.tick, PURPOSE_JITTER, 0);
-        for i in 0..p.len() {
-            if state.injected.get(i).copied().unwrap_or(false) {
-                continue;
-            }
-            p.x[i] += nxy.sample(&mut rng);
-            p.y[i] += nxy.sample(&mut rng);
-            p.theta[i] = wrap_angle(p.theta[i] + nth.sample(&mut rng));
-        }
+        let (xy, th) = (rec.search_jitter_xy_m, rec.search_jitter_theta_rad);
+        roughen(p, xy, th, &conf.injected, &mut rng);
     }
 }
 
@@ -383,32 +308,48 @@ fn estimate_pose(
         let pose = match config.mode {
             Mode::Mapping => pose_at(&state.known, current.time_s),
             _ => {
-                let p = &particles.0;
-                if state.injected.iter().any(|&b| b) {
-                    // This tick's injected particles have not been weighed yet.
-                    let mut weighed = p.clone();
-                    for (w, _) in weighed
-                        .weight
-                        .iter_mut()
-                        .zip(&state.injected)
-                        .filter(|(_, i)| **i)
+                let state = &mut *state;
+                let weighed = state.confidence.weighed(&particles.0);
+                // The likelihood field's distances serve for the fit (same map version,
+                // cut at 0.5 m, far beyond the fit distance); the report's has none.
+                let field = match &state.model {
+                    Some((v, SensorModel::LikelihoodField { distance_m, .. }))
+                        if *v == map.version =>
                     {
-                        *w = 0.0;
+                        Some(distance_m.as_slice())
                     }
-                    judge(&mut state, &mut health, &config, &map, &weighed, points)
-                } else {
-                    judge(&mut state, &mut health, &config, &map, p, points)
+                    _ => None,
+                };
+                let localizing = config.mode == Mode::Localization;
+                let rec = &config.filter.recovery;
+                let health = &mut *health;
+                let q = &mut health.latest;
+                let change = state.confidence.judge(
+                    &weighed,
+                    points,
+                    &map.grid,
+                    map.version,
+                    field,
+                    localizing,
+                    rec,
+                    q,
+                );
+                match change {
+                    Some(LocalizationState::Tracking) => health.converged_at_s.push(q.time_s),
+                    Some(LocalizationState::Lost) => health.lost_at_s.push(q.time_s),
+                    _ => {}
                 }
+                health.fresh = true;
+                Some(weighed.mean_pose())
             }
         };
         if let Some(pose) = pose {
             estimate.pose = pose;
             estimate.time_s = current.time_s;
             estimate.fresh = true;
-            estimate.valid = config.mode != Mode::Localization
-                || state.machine.state == LocalizationState::Tracking;
+            estimate.valid = config.mode != Mode::Localization || !state.confidence.searching();
             estimate.state = if config.mode == Mode::Localization {
-                state.machine.state
+                state.confidence.machine.state
             } else {
                 LocalizationState::Tracking
             };
@@ -421,63 +362,6 @@ fn estimate_pose(
         }
         _ => estimate.pose,
     };
-}
-
-/// The estimate of a weighed set (its mean), with the quality figures at it, and the
-/// state machine's step (localization mode only).
-fn judge(
-    state: &mut FilterState,
-    health: &mut FilterHealth,
-    config: &StackConfig,
-    map: &OccupancyMap,
-    p: &Particles,
-    points: &ScanPoints,
-) -> Option<Pose2> {
-    let pose = p.mean_pose();
-    let rec = &config.filter.recovery;
-    if state
-        .fit_distances
-        .as_ref()
-        .is_none_or(|(v, _)| *v != map.version)
-    {
-        let g = &map.grid;
-        state.fit_distances = Some((
-            map.version,
-            distance_transform(&g.geometry, |i| g.cells[i] > 0),
-        ));
-    }
-    let d = &state.fit_distances.as_ref().expect("built above").1;
-    let fit = scan_fit(&map.grid.geometry, d, &pose, points, rec.fit_distance_m).unwrap_or(0.0);
-    let (spread_m, spread_rad) = spread(p);
-    let q = &mut health.latest;
-    (q.fit, q.spread_m, q.spread_rad) = (fit, spread_m, spread_rad);
-    if config.mode == Mode::Localization {
-        let before = state.machine.state;
-        let a = &state.averages;
-        let ratio = if a.w_slow > 0.0 {
-            a.w_fast / a.w_slow
-        } else {
-            1.0
-        };
-        let after = state.machine.update(fit, spread_m, spread_rad, ratio, rec);
-        if before != after {
-            match after {
-                LocalizationState::Tracking => {
-                    health.converged_at_s.push(q.time_s);
-                    // A fresh start for the averages at the level of a good fit.
-                    state.averages.restart(q.log_likelihood_per_beam.exp());
-                }
-                LocalizationState::Lost => {
-                    health.lost_at_s.push(q.time_s);
-                    state.last_seed_s = None;
-                }
-                LocalizationState::Searching => {}
-            }
-        }
-        q.state = after;
-    }
-    health.fresh = true;
-    Some(pose)
 }
 
 /// The particle filter plugin.
@@ -529,8 +413,7 @@ impl Plugin for LocalizationPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(ParticleSet(self.particles.clone()))
             .insert_resource(FilterState {
-                machine: StateMachine::new(self.state),
-                last_seed_s: (self.state == LocalizationState::Searching).then_some(0.0),
+                confidence: Confidence::new(self.state),
                 ..Default::default()
             })
             .insert_resource(FilterHealth::default())

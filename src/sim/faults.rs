@@ -17,8 +17,8 @@
 //!   spinning on a slippery patch): a spike in the odometry.
 //! - **Kidnapping** (`kidnaps`): at `at_s` the true robot is carried by `(dx_m, dy_m)`
 //!   in the world frame and turned by `dtheta_rad`, with nothing in the odometry or
-//!   the lidar stream telling the stack. A destination whose disc touches a wall is
-//!   refused (the robot stays) and counted as skipped.
+//!   the lidar stream telling the stack. A destination whose disc touches a wall, or
+//!   off the world's grid, is refused (the robot stays) and counted as skipped.
 //!
 //! Times are simulated seconds. The spurious ranges use their own random stream, so a
 //! scenario with faults has the same odometry and lidar noise as without.
@@ -26,6 +26,10 @@
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
+use super::world::World;
+use crate::geometry::{Pose2, wrap_angle};
+use crate::mapping::Cell;
+use crate::mapping::log_odds::LOG_ODDS_MAX;
 use crate::sensor::Scan;
 
 /// A time window `[from_s, to_s)`, simulated seconds.
@@ -249,6 +253,147 @@ impl FaultsConfig {
     }
 }
 
+/// What the faults did so far.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FaultStats {
+    /// Kidnaps carried out: time (s), true pose before, true pose after.
+    pub kidnaps: Vec<(f64, Pose2, Pose2)>,
+    /// Kidnaps refused because the destination touches a wall.
+    pub kidnaps_skipped: u32,
+    /// Odometry spikes applied.
+    pub wheel_slips: u32,
+    /// Turns withheld by dropouts.
+    pub dropped_scans: u64,
+    /// Beams replaced by spurious ranges.
+    pub spurious_beams: u64,
+    /// Times at which the true world changed (an obstacle appeared or vanished), s.
+    pub world_changes: Vec<f64>,
+}
+
+/// Plays a [`FaultsConfig`] back as time goes on: which obstacles stand, which events
+/// are due, and what happened.
+#[derive(Clone, Debug, Default)]
+pub struct FaultPlayer {
+    config: FaultsConfig,
+    /// The world without the added obstacles.
+    base: Option<World>,
+    obstacles_on: Vec<bool>,
+    kidnaps_done: Vec<bool>,
+    slips_done: Vec<bool>,
+    /// What happened.
+    pub stats: FaultStats,
+}
+
+impl FaultPlayer {
+    /// A player of `config` over `world` (the world as mapped).
+    ///
+    /// # Errors
+    /// The message of [`FaultsConfig::validate`].
+    pub fn new(config: FaultsConfig, world: &World) -> Result<Self, String> {
+        config.validate()?;
+        Ok(Self {
+            obstacles_on: vec![false; config.obstacles.len()],
+            kidnaps_done: vec![false; config.kidnaps.len()],
+            slips_done: vec![false; config.wheel_slips.len()],
+            base: Some(world.clone()),
+            config,
+            stats: FaultStats::default(),
+        })
+    }
+
+    /// True when there is a fault to play.
+    pub fn is_active(&self) -> bool {
+        !self.config.is_empty()
+    }
+
+    /// The true world at `t` when the set of standing obstacles changed since the last
+    /// call (`None`: unchanged): the base world with every standing box painted as wall.
+    pub fn world_at(&mut self, t: f64) -> Option<World> {
+        let on: Vec<bool> = self
+            .config
+            .obstacles
+            .iter()
+            .map(|o| t >= o.appear_s && o.vanish_s.is_none_or(|v| t < v))
+            .collect();
+        if on == self.obstacles_on {
+            return None;
+        }
+        let mut world = self.base.clone()?;
+        let g = world.grid.geometry;
+        for (o, _) in self.config.obstacles.iter().zip(&on).filter(|(_, on)| **on) {
+            let (lo, hi) = (
+                g.cell_of(o.min_x_m, o.min_y_m),
+                g.cell_of(o.max_x_m, o.max_y_m),
+            );
+            for y in lo.y..=hi.y {
+                for x in lo.x..=hi.x {
+                    world.grid.set(Cell::new(x, y), LOG_ODDS_MAX);
+                }
+            }
+        }
+        self.obstacles_on = on;
+        self.stats.world_changes.push(t);
+        Some(world)
+    }
+
+    /// The true pose after the kidnaps due by `t` from `pose` (`None`: none due, or the
+    /// destination of a disc of `radius_m` touches a wall of `world` or lies off its
+    /// grid, which is counted as skipped).
+    pub fn due_kidnap(
+        &mut self,
+        t: f64,
+        pose: Pose2,
+        world: &World,
+        radius_m: f64,
+    ) -> Option<Pose2> {
+        let mut now = None;
+        for (k, done) in self.config.kidnaps.iter().zip(&mut self.kidnaps_done) {
+            if *done || t < k.at_s {
+                continue;
+            }
+            *done = true;
+            let from = now.unwrap_or(pose);
+            let to = Pose2::new(
+                from.x + k.dx_m,
+                from.y + k.dy_m,
+                wrap_angle(from.theta + k.dtheta_rad),
+            );
+            let g = world.geometry();
+            if !g.contains(g.cell_of(to.x, to.y)) || world.collides(to.x, to.y, radius_m) {
+                self.stats.kidnaps_skipped += 1;
+            } else {
+                self.stats.kidnaps.push((t, from, to));
+                now = Some(to);
+            }
+        }
+        now
+    }
+
+    /// The odometry spikes due by `t`, each `(forward_m, 0, turn_rad)` in the odometry's
+    /// own frame.
+    pub fn due_slips(&mut self, t: f64) -> Vec<Pose2> {
+        let mut out = Vec::new();
+        for (s, done) in self.config.wheel_slips.iter().zip(&mut self.slips_done) {
+            if !*done && t >= s.at_s {
+                *done = true;
+                out.push(Pose2::new(s.forward_m, 0.0, s.turn_rad));
+                self.stats.wheel_slips += 1;
+            }
+        }
+        out
+    }
+
+    /// Withholds the turns that start in a dropout and corrupts the rest.
+    pub fn filter_scans(&mut self, scans: &mut Vec<Scan>, rng: &mut impl Rng) {
+        let before = scans.len();
+        scans.retain(|s| !self.config.drops_scan(s.time_s));
+        self.stats.dropped_scans += (before - scans.len()) as u64;
+        for scan in scans.iter_mut() {
+            self.stats.spurious_beams += self.config.corrupt_scan(scan, rng) as u64;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -345,5 +490,101 @@ mod tests {
                 .unwrap_err()
                 .starts_with("obstacles[0].max_x_m")
         );
+    }
+
+    #[test]
+    fn the_simulator_plays_each_fault_at_its_time() {
+        use crate::sensor::VelocityCommand;
+        use crate::sim::diff_drive::RobotConfig;
+        use crate::sim::lidar_sim::LidarConfig;
+        use crate::sim::simulator::Simulator;
+        use crate::sim::test_support::room;
+        use crate::sim::wheel_odometry::OdometryNoiseConfig;
+        // A 4 m x 2 m room; the robot at (1, 1) facing +x sees the wall 3.05 m ahead.
+        let faults = FaultsConfig {
+            lidar_dropouts: vec![TimeWindow {
+                from_s: 0.3,
+                to_s: 0.5,
+            }],
+            obstacles: vec![AddedObstacle {
+                min_x_m: 2.0,
+                min_y_m: 0.8,
+                max_x_m: 2.2,
+                max_y_m: 1.2,
+                appear_s: 0.6,
+                vanish_s: Some(0.8),
+            }],
+            wheel_slips: vec![WheelSlip {
+                at_s: 1.0,
+                forward_m: 0.1,
+                turn_rad: 0.0,
+            }],
+            kidnaps: vec![
+                Kidnap {
+                    at_s: 1.2,
+                    dx_m: 1.0,
+                    dy_m: 0.5,
+                    dtheta_rad: 0.5,
+                },
+                Kidnap {
+                    at_s: 1.4,
+                    dx_m: 0.0,
+                    dy_m: 5.0,
+                    dtheta_rad: 0.0,
+                },
+            ],
+            ..Default::default()
+        };
+        let start = Pose2::new(1.0, 1.0, 0.0);
+        let exact = LidarConfig {
+            range_noise_std_m: 0.0,
+            ..Default::default()
+        };
+        let mut sim = Simulator::new(
+            room(80, 40),
+            start,
+            RobotConfig::default(),
+            OdometryNoiseConfig::none(),
+            exact,
+            0,
+        )
+        .unwrap()
+        .with_faults(faults)
+        .unwrap();
+        let still = VelocityCommand::default();
+        let mut scans = Vec::new();
+        for _ in 0..16 {
+            scans.extend(sim.step(still, 0.1).scans);
+        }
+        let times: Vec<f64> = scans
+            .iter()
+            .map(|s| (s.time_s * 10.0).round() / 10.0)
+            .collect();
+        // Turns starting at 0.3 and 0.4 are withheld.
+        assert!(!times.contains(&0.3) && !times.contains(&0.4) && times.contains(&0.5));
+        let ahead = |t: f64| {
+            scans
+                .iter()
+                .find(|s| (s.time_s - t).abs() < 1e-6)
+                .unwrap()
+                .beams[0]
+                .range_m
+        };
+        assert!((ahead(0.5) - 3.05).abs() < 1e-4);
+        // The box stands from 0.6 to 0.8: 1 m ahead.
+        assert!((ahead(0.6) - 1.0).abs() < 1e-4 && (ahead(0.9) - 3.05).abs() < 1e-4);
+        let f = sim.fault_stats().clone();
+        assert_eq!((f.dropped_scans, f.world_changes.len()), (2, 2));
+        // The slip moved the odometry 0.1 m, not the robot; the first kidnap moved the
+        // robot, not the odometry; the second would end outside the room and is refused.
+        assert_eq!(f.wheel_slips, 1);
+        assert!((sim.odometry().pose.x - 1.1).abs() < 1e-12);
+        assert_eq!(f.kidnaps.len(), 1);
+        assert_eq!(f.kidnaps_skipped, 1);
+        let p = sim.true_pose();
+        assert!(
+            (p.x - 2.0).abs() < 1e-12 && (p.y - 1.5).abs() < 1e-12 && (p.theta - 0.5).abs() < 1e-12
+        );
+        assert!((f.kidnaps[0].0 - 1.2).abs() < 0.011);
     }
 }

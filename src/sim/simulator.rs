@@ -24,7 +24,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::diff_drive::{RobotConfig, WheelTravel, wheel_travel_delta};
-use super::faults::FaultsConfig;
+use super::faults::{FaultPlayer, FaultStats, FaultsConfig};
 use super::lidar_sim::{LidarConfig, LidarSim};
 use super::wheel_odometry::{OdometryNoiseConfig, WheelOdometry};
 use super::world::World;
@@ -66,33 +66,8 @@ pub struct Simulator {
     /// True while the last sub-step was blocked: a contact already counted. The episode
     /// ends at the first sub-step that is not blocked (moving freely or standing still).
     in_contact: bool,
-    faults: FaultsConfig,
+    faults: FaultPlayer,
     fault_rng: Xoshiro256PlusPlus,
-    /// The world without the added obstacles.
-    base_world: World,
-    /// Which added obstacles are in the world now.
-    obstacles_on: Vec<bool>,
-    /// Kidnaps and slips already applied (by index).
-    kidnaps_done: Vec<bool>,
-    slips_done: Vec<bool>,
-    stats: FaultStats,
-}
-
-/// What the faults did so far.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FaultStats {
-    /// Kidnaps carried out: time, true pose before, true pose after.
-    pub kidnaps: Vec<(f64, Pose2, Pose2)>,
-    /// Kidnaps refused because the destination touches a wall.
-    pub kidnaps_skipped: u32,
-    /// Odometry spikes applied.
-    pub wheel_slips: u32,
-    /// Turns withheld by dropouts.
-    pub dropped_scans: u64,
-    /// Beams replaced by spurious ranges.
-    pub spurious_beams: u64,
-    /// Times at which the true world changed (an obstacle appeared or vanished).
-    pub world_changes: Vec<f64>,
 }
 
 impl Simulator {
@@ -124,7 +99,6 @@ impl Simulator {
         let mut fault_rng = lidar_rng.clone();
         fault_rng.jump();
         Ok(Self {
-            base_world: world.clone(),
             world,
             robot,
             odometry: WheelOdometry::new(odometry_noise, robot.base_radius_m, start),
@@ -135,12 +109,8 @@ impl Simulator {
             lidar_rng,
             collision_count: 0,
             in_contact: false,
-            faults: FaultsConfig::default(),
+            faults: FaultPlayer::default(),
             fault_rng,
-            obstacles_on: Vec::new(),
-            kidnaps_done: Vec::new(),
-            slips_done: Vec::new(),
-            stats: FaultStats::default(),
         })
     }
 
@@ -149,81 +119,30 @@ impl Simulator {
     /// # Errors
     /// The validation message.
     pub fn with_faults(mut self, faults: FaultsConfig) -> Result<Self, String> {
-        faults.validate()?;
-        self.obstacles_on = vec![false; faults.obstacles.len()];
-        self.kidnaps_done = vec![false; faults.kidnaps.len()];
-        self.slips_done = vec![false; faults.wheel_slips.len()];
-        self.faults = faults;
-        self.apply_world_faults(self.time_s);
+        self.faults = FaultPlayer::new(faults, &self.world)?;
+        if let Some(w) = self.faults.world_at(self.time_s) {
+            self.world = w;
+        }
         Ok(self)
     }
 
     /// What the faults did so far.
     pub fn fault_stats(&self) -> &FaultStats {
-        &self.stats
+        &self.faults.stats
     }
 
-    /// Switches added obstacles on or off for time `t`, rebuilding the world from the
-    /// base when the set changed.
-    fn apply_world_faults(&mut self, t: f64) {
-        let on: Vec<bool> = self
-            .faults
-            .obstacles
-            .iter()
-            .map(|o| t >= o.appear_s && o.vanish_s.is_none_or(|v| t < v))
-            .collect();
-        if on == self.obstacles_on {
-            return;
+    /// Applies the faults due by `t`: the world's obstacles, kidnaps, odometry spikes.
+    fn apply_faults(&mut self, t: f64) {
+        if let Some(w) = self.faults.world_at(t) {
+            self.world = w;
         }
-        let mut world = self.base_world.clone();
-        let g = world.grid.geometry;
-        for (o, _) in self.faults.obstacles.iter().zip(&on).filter(|(_, on)| **on) {
-            let (lo, hi) = (
-                g.cell_of(o.min_x_m, o.min_y_m),
-                g.cell_of(o.max_x_m, o.max_y_m),
-            );
-            for y in lo.y..=hi.y {
-                for x in lo.x..=hi.x {
-                    world.grid.set(
-                        crate::mapping::Cell::new(x, y),
-                        crate::mapping::log_odds::LOG_ODDS_MAX,
-                    );
-                }
-            }
+        let radius = self.robot.robot_radius_m;
+        if let Some(to) = self.faults.due_kidnap(t, self.pose, &self.world, radius) {
+            self.pose = to;
+            self.in_contact = false;
         }
-        self.world = world;
-        self.obstacles_on = on;
-        self.stats.world_changes.push(t);
-    }
-
-    /// Applies the kidnaps and wheel slips due by `t`.
-    fn apply_pose_faults(&mut self, t: f64) {
-        for (k, done) in self.faults.kidnaps.iter().zip(&mut self.kidnaps_done) {
-            if *done || t < k.at_s {
-                continue;
-            }
-            *done = true;
-            let to = Pose2::new(
-                self.pose.x + k.dx_m,
-                self.pose.y + k.dy_m,
-                crate::geometry::wrap_angle(self.pose.theta + k.dtheta_rad),
-            );
-            if self.world.collides(to.x, to.y, self.robot.robot_radius_m) {
-                self.stats.kidnaps_skipped += 1;
-            } else {
-                self.stats.kidnaps.push((t, self.pose, to));
-                self.pose = to;
-                self.in_contact = false;
-            }
-        }
-        for (s, done) in self.faults.wheel_slips.iter().zip(&mut self.slips_done) {
-            if *done || t < s.at_s {
-                continue;
-            }
-            *done = true;
-            self.odometry
-                .slip(&Pose2::new(s.forward_m, 0.0, s.turn_rad));
-            self.stats.wheel_slips += 1;
+        for delta in self.faults.due_slips(t) {
+            self.odometry.slip(&delta);
         }
     }
 
@@ -254,9 +173,8 @@ impl Simulator {
             } else {
                 t0 + (k + 1) as f64 * h
             };
-            if !self.faults.is_empty() {
-                self.apply_world_faults(t_end);
-                self.apply_pose_faults(t_end);
+            if self.faults.is_active() {
+                self.apply_faults(t_end);
             }
             let start = self.pose;
             let end = start.compose(&delta);
@@ -304,14 +222,9 @@ impl Simulator {
         }
         self.time_s = t0 + dt_s;
         out.collision_count = self.collision_count;
-        if !self.faults.is_empty() {
-            let before = out.scans.len();
-            let faults = &self.faults;
-            out.scans.retain(|s| !faults.drops_scan(s.time_s));
-            self.stats.dropped_scans += (before - out.scans.len()) as u64;
-            for scan in &mut out.scans {
-                self.stats.spurious_beams += faults.corrupt_scan(scan, &mut self.fault_rng) as u64;
-            }
+        if self.faults.is_active() {
+            self.faults
+                .filter_scans(&mut out.scans, &mut self.fault_rng);
         }
         out
     }
