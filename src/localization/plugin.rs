@@ -240,7 +240,8 @@ fn resample_particles(
     let f = &config.filter;
     let rec = &f.recovery;
     let localizing = config.mode == Mode::Localization;
-    let p_inject = if localizing && rec.inject {
+    // Injection only while not Tracking: see the module doc of recovery.rs.
+    let p_inject = if localizing && rec.inject && conf.searching() {
         conf.averages.injection_probability(rec)
     } else {
         0.0

@@ -12,7 +12,10 @@
 //! injects none. Probabilities below `min_injection` inject nothing (a dead band, so
 //! the ordinary swings of the likelihood do not scatter particles over the map). Both
 //! averages start at the first scan's `w_avg`, and restart at the `w_avg` of the scan
-//! that converges.
+//! that converges. Injection acts only while the filter is not Tracking (when lost, it
+//! recovers): in tracking, the real drive-square log has three scans of a fast turn
+//! that fit a random pose better than the true cloud (fit 0.5, p = 0.33), and
+//! injecting there made the estimate jump 1.1 m.
 //!
 //! **Re-seeding**: random injection of at most N particles a scan almost never lands
 //! near the truth when the likelihood of 300 beams is this sharp (a pose within 5 cm
@@ -23,16 +26,17 @@
 //! back.
 //!
 //! **States**: `Searching` (global start: no estimate yet), `Tracking` and `Lost`.
-//! With `r = w_fast / w_slow`, a scan is *bad* when its fit is below `lost_fit` or
-//! augmented MCL injects at it (`1 − r ≥ min_injection`: the likelihood fell well
-//! below its long-term average); Tracking becomes Lost after `lost_scans` bad scans in
-//! a row. Searching or Lost becomes Tracking after `converged_scans` scans in a row
-//! whose spread is below `converged_spread_m` and `converged_heading_rad`, whose fit is
-//! at least `converged_fit`, and with `r ≥ converged_ratio` (the likelihood is back at
-//! its long-term level: a nearly symmetric wrong pose of the hexagonal Looper arena
-//! fits 0.94 of the beams but has r ≈ 0.9). The estimate is valid only while Tracking.
-//! The fit is the robust figure (a share, so 10 % of wild beams cost 10 %); the ratio
-//! catches a cloud that jumped to a nearly fitting wrong pose.
+//! Tracking becomes Lost after `lost_scans` scans in a row whose fit is below
+//! `lost_fit`. The fit is the robust figure: a share, so 10 % of wild beams cost 10 %,
+//! where the likelihood ratio falls as far for spurious ranges as for a pose 0.13 m
+//! off, and lags the scans by its average (on the drive-square log it stays below 0.7
+//! for five scans after a fast turn whose scans fit 0.46-0.51). With
+//! `r = w_fast / w_slow`, Searching or Lost becomes Tracking after `converged_scans`
+//! scans in a row whose spread is below `converged_spread_m` and
+//! `converged_heading_rad`, whose fit is at least `converged_fit`, and with
+//! `r ≥ converged_ratio`: the likelihood is back at its long-term level (a nearly
+//! symmetric wrong pose of the hexagonal Looper arena fits 0.94 of the beams but has
+//! r ≈ 0.9). The estimate is valid only while Tracking.
 
 use serde::{Deserialize, Serialize};
 
@@ -84,10 +88,10 @@ pub struct RecoveryConfig {
     pub reseed_period_s: f64,
     /// Inject random particles (augmented MCL). Default true.
     pub inject: bool,
-    /// Injection probabilities below this inject nothing. Default 0.3: in tracking the
-    /// per-beam likelihood moves by up to ±20 % as the view changes, and spurious
-    /// ranges or an unmapped box lower it by as much (measured on the faults Looper:
-    /// p at most 0.24), while a kidnapping drives p past 0.3 within 0.2 s.
+    /// Injection probabilities below this inject nothing. Default 0.3: the per-beam
+    /// likelihood moves by up to ±20 % as the view changes, and spurious ranges or an
+    /// unmapped box lower it by as much (measured on the faults Looper: p at most
+    /// 0.25), while a kidnapping drives p past 0.3 within 0.2 s.
     pub min_injection: f64,
     /// Position jitter added after resampling while not Tracking, m (roughening, so a
     /// cloud that collapsed on a few samples still refines). Default 0.01.
@@ -254,8 +258,7 @@ impl StateMachine {
         use LocalizationState::*;
         match self.state {
             Tracking => {
-                let bad = fit < cfg.lost_fit || 1.0 - ratio >= cfg.min_injection;
-                self.bad = if bad { self.bad + 1 } else { 0 };
+                self.bad = if fit < cfg.lost_fit { self.bad + 1 } else { 0 };
                 if self.bad >= cfg.lost_scans {
                     self.state = Lost;
                     self.bad = 0;
@@ -345,10 +348,14 @@ mod tests {
         for (i, ((fit, m, r), want)) in scans.into_iter().enumerate() {
             assert_eq!(s.update(fit, m, 0.02, r, &cfg), want, "scan {i}");
         }
-        // Injecting scans (r = 0.6) are bad however well they fit; r = 0.9 never converges.
+        // A low ratio alone does not lose a well fitting filter; r = 0.9 never converges.
         let mut t = StateMachine::new(Tracking);
-        for _ in 0..cfg.lost_scans {
+        for _ in 0..10 {
             t.update(1.0, 0.01, 0.01, 0.6, &cfg);
+        }
+        assert_eq!(t.state, Tracking);
+        for _ in 0..cfg.lost_scans {
+            t.update(0.2, 0.01, 0.01, 0.6, &cfg);
         }
         assert_eq!(t.state, Lost);
         for _ in 0..10 {

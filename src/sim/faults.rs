@@ -267,7 +267,7 @@ pub struct FaultStats {
     /// Beams replaced by spurious ranges.
     pub spurious_beams: u64,
     /// Times at which the true world changed (an obstacle appeared or vanished), s.
-    pub world_changes: Vec<f64>,
+    pub world_changes_s: Vec<f64>,
 }
 
 /// Plays a [`FaultsConfig`] back as time goes on: which obstacles stand, which events
@@ -332,7 +332,7 @@ impl FaultPlayer {
             }
         }
         self.obstacles_on = on;
-        self.stats.world_changes.push(t);
+        self.stats.world_changes_s.push(t);
         Some(world)
     }
 
@@ -574,7 +574,7 @@ mod tests {
         // The box stands from 0.6 to 0.8: 1 m ahead.
         assert!((ahead(0.6) - 1.0).abs() < 1e-4 && (ahead(0.9) - 3.05).abs() < 1e-4);
         let f = sim.fault_stats().clone();
-        assert_eq!((f.dropped_scans, f.world_changes.len()), (2, 2));
+        assert_eq!((f.dropped_scans, f.world_changes_s.len()), (2, 2));
         // The slip moved the odometry 0.1 m, not the robot; the first kidnap moved the
         // robot, not the odometry; the second would end outside the room and is refused.
         assert_eq!(f.wheel_slips, 1);
