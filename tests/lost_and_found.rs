@@ -91,8 +91,8 @@ fn global_start_converges(rel: &str, tag: &str) {
             .map(|r| r.error_m)
             .fold(0.0, f64::max);
         eprintln!(
-            "{tag} seed {seed}: {} particles searched, converged at {converged:.2} s, error then at most {settled:.4} m, mean {:.4} m, {:?} in {:.1} s (wall {:.1} s)",
-            first.particles + first.injected,
+            "{tag} seed {seed}: {} particles spread, converged at {converged:.2} s, error then at most {settled:.4} m, mean {:.4} m, {:?} in {:.1} s (wall {:.1} s)",
+            scenario.stack.filter.recovery.initial_particles,
             m.pose_error_mean_m,
             m.mission_status,
             m.sim_time_s,

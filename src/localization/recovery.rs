@@ -55,12 +55,13 @@ pub struct RecoveryConfig {
     /// brings the count back to `particles` (or the KLD bound). Default 50000: about
     /// 2800 per m² of the 18 m² Dungeon arena, over all headings.
     pub initial_particles: usize,
-    /// Free space keeps this far from occupied cell centres, m. Default 0.1 (the MBot's
-    /// radius less half a cell).
+    /// Free space keeps this far from occupied cell centres, m. Default 0.1 (about the
+    /// MBot's radius).
     pub clearance_m: f64,
     /// A beam fits when its endpoint lies within this of an obstacle, m. Default 0.05
-    /// (one cell, the likelihood field's σ): measured at the truth, the real drive-square
-    /// and Sweep logs fit 0.9-1.0, a simulated scan 1.0, and 0.13 m off 0.9 at most.
+    /// (one cell, the likelihood field's σ). Measured at the truth: simulated scans fit
+    /// 1.0, the real Sweep log 0.999 and the drive-square log 0.98 on average (0.46 at
+    /// worst, in a fast turn); a pose 0.13 m off in the Looper arena fit 0.9.
     pub fit_distance_m: f64,
     /// Tracking becomes Lost below this fit. Default 0.5 (the Looper with 10 % spurious
     /// ranges and an unmapped box still fits 0.66 or more).
