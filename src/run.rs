@@ -16,20 +16,22 @@ use crate::exploration::plugin::Exploration;
 use crate::exploration::{ExplorationState, Explorer};
 use crate::geometry::Pose2;
 use crate::geometry::{StampedPose, interpolate_track};
-use crate::localization::plugin::ParticleSet;
+use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::OccupancyGrid;
 use crate::mapping::plugin::OccupancyMap;
 use crate::output::coverage::{explored_fraction, reachable_area};
+use crate::output::localization::{LocalizationMetrics, summarize, write_localization_csv};
 use crate::output::metrics::error_stats;
 use crate::output::record::RunRecord;
 use crate::output::render::{
-    FRONTIER_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR, SLAM_POSE_COLOR,
-    TRUE_POSE_COLOR,
+    FRONTIER_COLOR, LOST_POSE_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR,
+    SLAM_POSE_COLOR, TRUE_POSE_COLOR,
 };
 use crate::output::tum::write_tum;
 use crate::planning::plugin::PathPlan;
 use crate::scenario::{Scenario, Task};
 use crate::schedule::TICK_PERIOD_S;
+use crate::sim::faults::FaultStats;
 use crate::sim::plugin::{SimPlugin, SimState};
 use crate::sim::simulator::Simulator;
 use crate::sim::world::World as TrueWorld;
@@ -49,6 +51,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Write the run's sensor stream (scans, odometry, truth) to this RON recording.
     pub record: Option<PathBuf>,
+    /// Do not tell the stack the start pose (global localization; localization mode).
+    pub unknown_start: bool,
 }
 
 /// The figures of a run, written to `metrics.json`.
@@ -101,6 +105,10 @@ pub struct Metrics {
     pub frontier_targets: Option<u32>,
     /// Paths planned (first plans and replans).
     pub plans: u64,
+    /// The filter's confidence: convergence, lost episodes, injection, particle counts.
+    pub localization: LocalizationMetrics,
+    /// What the simulator's faults did (None without faults).
+    pub faults: Option<FaultStats>,
 }
 
 /// The stack configuration after the command-line overrides.
@@ -138,11 +146,21 @@ pub fn build_scenario_app(
         scenario.lidar,
         seed,
     )
+    .and_then(|sim| sim.with_faults(scenario.faults.clone()))
     .map_err(anyhow::Error::msg)
     .context("setting up the simulator")?;
+    let config = effective_stack(scenario, opts);
+    let start_known = scenario.start_known && !opts.unknown_start;
+    if !start_known && config.mode != crate::app::Mode::Localization {
+        anyhow::bail!(
+            "{}: an unknown start (global localization) needs stack.mode: Localization",
+            scenario.name
+        );
+    }
     let setup = StackSetup {
-        config: effective_stack(scenario, opts),
+        config,
         start: scenario.start,
+        start_known,
         seed,
         prior_map: scenario
             .prior_grid()
@@ -315,6 +333,16 @@ pub fn collect_metrics(
         exploration_state: explorer.map(|e| e.state),
         frontier_targets: explorer.map(|e| e.targets_chosen),
         plans: w.resource::<PathPlan>().plans,
+        localization: summarize(
+            w.resource::<FilterHealth>(),
+            &record.quality,
+            &record.estimates,
+            &record.truth,
+        ),
+        faults: w
+            .get_resource::<SimState>()
+            .filter(|_| !scenario.faults.is_empty())
+            .map(|s| s.sim.fault_stats().clone()),
     }
 }
 
@@ -333,6 +361,12 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
         &dir.join("odometry.tum"),
         &resample_track(&record.odometry, &record.estimates),
     )?;
+    write_localization_csv(
+        &dir.join("localization.csv"),
+        &record.quality,
+        &record.estimates,
+        &record.truth,
+    )?;
     crate::mapping::map_file::write_map(map, &dir.join("map.map"))?;
     crate::mapping::ros_map::write_pgm_yaml(map, &dir.join("map.pgm"), &dir.join("map.yaml"))?;
     let mut img = MapImage::new(map, 3);
@@ -340,6 +374,17 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
     img.draw_track(&poses(&record.truth), TRUE_POSE_COLOR);
     img.draw_track(&poses(&record.odometry), ODOMETRY_COLOR);
     img.draw_track(&poses(&record.estimates), SLAM_POSE_COLOR);
+    // Estimates made while searching or lost, over the track.
+    let doubtful: Vec<(f64, f64)> = record
+        .quality
+        .iter()
+        .filter(|q| q.state != crate::app::LocalizationState::Tracking)
+        .filter_map(|q| {
+            let i = record.estimates.partition_point(|e| e.t < q.time_s);
+            record.estimates.get(i).map(|e| (e.pose.x, e.pose.y))
+        })
+        .collect();
+    img.draw_points(&doubtful, LOST_POSE_COLOR, 1);
     let particles = &w.resource::<ParticleSet>().0;
     let pts: Vec<(f64, f64)> = (0..particles.len())
         .map(|i| (particles.x[i], particles.y[i]))

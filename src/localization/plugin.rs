@@ -3,21 +3,55 @@
 //!
 //! Only the newest scan of a tick is processed (a source delivering faster than 10 Hz
 //! has the older ones counted in `CurrentScan::skipped_total`).
+//!
+//! In localization mode the filter also keeps its confidence (`recovery.rs`): it may
+//! start `Searching` from particles spread over the map's free space, becomes
+//! `Tracking` once converged, `Lost` when the scans stop fitting, and injects random
+//! particles at resampling by augmented MCL. Particles injected this tick are left out
+//! of this tick's estimate (they have not been weighed yet). With KLD sampling on, each
+//! resampling chooses the particle count (`kld.rs`).
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
+use super::confidence::Confidence;
+use super::free_space::FreeSpace;
 use super::motion_model::predict;
 use super::particles::Particles;
-use super::resample::resample;
+pub use super::quality::FilterQuality;
+use super::quality::log_per_beam_likelihood;
+use super::recovery::roughen;
+use super::resample::{low_variance_indices, resample_to};
 use super::rng::stream;
 use super::scan_points::ScanPoints;
 use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods};
-use crate::app::{CurrentScan, Mode, PoseEstimate, RunSeed, SensorInbox, StackSetup, TickClock};
+use crate::app::{
+    CurrentScan, LocalizationState, Mode, PoseEstimate, RunSeed, SensorInbox, StackSetup, TickClock,
+};
 use crate::config::StackConfig;
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::mapping::plugin::OccupancyMap;
 use crate::schedule::RobotSystems;
+
+/// Random stream purposes (with 0 the initial set, 1 the action model, 2 resampling).
+const PURPOSE_INJECT: u64 = 3;
+const PURPOSE_JITTER: u64 = 4;
+const PURPOSE_KLD: u64 = 5;
+
+/// The filter's confidence: the latest figures and the run's totals.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct FilterHealth {
+    /// Figures of the latest weighed scan.
+    pub latest: FilterQuality,
+    /// True when `latest` is from this tick.
+    pub fresh: bool,
+    /// Times the filter became Tracking from Searching or Lost, s.
+    pub converged_at_s: Vec<f64>,
+    /// Times the filter became Lost, s.
+    pub lost_at_s: Vec<f64>,
+    /// Particles injected so far.
+    pub injected_total: u64,
+}
 
 /// The particle set.
 #[derive(Resource, Clone, Debug, Default)]
@@ -44,6 +78,8 @@ pub struct FilterState {
     pub scans_weighed: u64,
     /// Resampling passes so far.
     pub resamples: u64,
+    /// Confidence, lost state and recovery.
+    confidence: Confidence,
 }
 
 /// How long odometry and known poses are kept, seconds.
@@ -144,7 +180,9 @@ fn weigh_particles(
     map: Res<OccupancyMap>,
     mut state: ResMut<FilterState>,
     mut particles: ResMut<ParticleSet>,
+    mut health: ResMut<FilterHealth>,
 ) {
+    health.fresh = false;
     let Some(points) = &current.points else {
         return;
     };
@@ -160,34 +198,99 @@ fn weigh_particles(
     }
     let model = &state.model.as_ref().expect("built above").1;
     log_likelihoods(model, &particles.0, points, &mut state.log_l);
+    let beams = points.hit.iter().filter(|&&h| h).count();
+    let ln_w = log_per_beam_likelihood(&particles.0.weight, &state.log_l, beams);
     apply_log_likelihoods(&mut particles.0, &state.log_l);
     state.scans_weighed += 1;
+    let q = &mut health.latest;
+    *q = FilterQuality {
+        time_s: current.time_s,
+        neff: particles.0.effective_sample_size(),
+        log_likelihood_per_beam: ln_w.unwrap_or(f64::NEG_INFINITY),
+        ..Default::default()
+    };
+    if let Some(l) = ln_w {
+        state
+            .confidence
+            .averages
+            .update(l.exp(), &config.filter.recovery);
+    }
+    q.w_slow = state.confidence.averages.w_slow;
+    q.w_fast = state.confidence.averages.w_fast;
 }
 
-/// Resamples when the policy asks for it.
+/// Resamples when the policy asks for it, when augmented MCL injects, or when the
+/// particle count must change (after a global start, or by KLD sampling).
 fn resample_particles(
     current: Res<CurrentScan>,
     config: Res<StackConfig>,
     clock: Res<TickClock>,
     seed: Res<RunSeed>,
+    map: Res<OccupancyMap>,
     mut state: ResMut<FilterState>,
     mut particles: ResMut<ParticleSet>,
+    mut health: ResMut<FilterHealth>,
 ) {
-    if current.points.is_none()
-        || config.mode == Mode::Mapping
-        || !config.filter.resample.should_resample(&particles.0)
-    {
+    let state = &mut *state;
+    let conf = &mut state.confidence;
+    conf.injected.clear();
+    if current.points.is_none() || config.mode == Mode::Mapping {
         return;
     }
-    let state = &mut *state;
+    let f = &config.filter;
+    let rec = &f.recovery;
+    let localizing = config.mode == Mode::Localization;
+    // Injection only while not Tracking: see the module doc of recovery.rs.
+    let p_inject = if localizing && rec.inject && conf.searching() {
+        conf.averages.injection_probability(rec)
+    } else {
+        0.0
+    };
+    let p = &mut particles.0;
+    let target = if f.kld.enabled {
+        // The bins a resample at the largest count would fill (module doc of kld.rs).
+        let mut probe = stream(seed.0, clock.tick, PURPOSE_KLD, 0);
+        low_variance_indices(
+            &p.weight,
+            f.kld.max_particles,
+            &mut probe,
+            &mut state.indices,
+        );
+        f.kld.bound(f.kld.filled_bins(p, &state.indices))
+    } else {
+        f.particles
+    };
+    let q = &mut health.latest;
+    q.injection_probability = p_inject;
+    let reseed = localizing && conf.reseed_due(current.time_s, rec);
+    if !(f.resample.should_resample(p) || p_inject > 0.0 || reseed || target != p.len()) {
+        q.particles = p.len();
+        return;
+    }
     let mut rng = stream(seed.0, clock.tick, 2, 0);
-    resample(
-        &mut particles.0,
-        &mut rng,
-        &mut state.indices,
-        &mut state.scratch,
-    );
+    resample_to(p, target, &mut rng, &mut state.indices, &mut state.scratch);
     state.resamples += 1;
+    (q.resampled, q.particles) = (true, p.len());
+    if p_inject > 0.0 || reseed {
+        let mut rng = stream(seed.0, clock.tick, PURPOSE_INJECT, 0);
+        let t = current.time_s;
+        q.injected = conf.inject(
+            p,
+            p_inject,
+            reseed,
+            &map.grid,
+            map.version,
+            t,
+            rec,
+            &mut rng,
+        );
+        health.injected_total += q.injected as u64;
+    }
+    if localizing && conf.searching() {
+        let mut rng = stream(seed.0, clock.tick, PURPOSE_JITTER, 0);
+        let (xy, th) = (rec.search_jitter_xy_m, rec.search_jitter_theta_rad);
+        roughen(p, xy, th, &conf.injected, &mut rng);
+    }
 }
 
 /// Writes the pose estimate: the particles' mean (or the known pose in mapping mode),
@@ -195,21 +298,62 @@ fn resample_particles(
 fn estimate_pose(
     current: Res<CurrentScan>,
     config: Res<StackConfig>,
-    state: Res<FilterState>,
+    map: Res<OccupancyMap>,
+    mut state: ResMut<FilterState>,
+    mut health: ResMut<FilterHealth>,
     particles: Res<ParticleSet>,
     mut estimate: ResMut<PoseEstimate>,
 ) {
     estimate.fresh = false;
-    if current.points.is_some() {
+    if let Some(points) = &current.points {
         let pose = match config.mode {
             Mode::Mapping => pose_at(&state.known, current.time_s),
-            _ => Some(particles.0.mean_pose()),
+            _ => {
+                let state = &mut *state;
+                let weighed = state.confidence.weighed(&particles.0);
+                // The likelihood field's distances serve for the fit (same map version,
+                // cut at 0.5 m, far beyond the fit distance); the report's has none.
+                let field = match &state.model {
+                    Some((v, SensorModel::LikelihoodField { distance_m, .. }))
+                        if *v == map.version =>
+                    {
+                        Some(distance_m.as_slice())
+                    }
+                    _ => None,
+                };
+                let localizing = config.mode == Mode::Localization;
+                let rec = &config.filter.recovery;
+                let health = &mut *health;
+                let q = &mut health.latest;
+                let change = state.confidence.judge(
+                    &weighed,
+                    points,
+                    &map.grid,
+                    map.version,
+                    field,
+                    localizing,
+                    rec,
+                    q,
+                );
+                match change {
+                    Some(LocalizationState::Tracking) => health.converged_at_s.push(q.time_s),
+                    Some(LocalizationState::Lost) => health.lost_at_s.push(q.time_s),
+                    _ => {}
+                }
+                health.fresh = true;
+                Some(weighed.mean_pose())
+            }
         };
         if let Some(pose) = pose {
             estimate.pose = pose;
             estimate.time_s = current.time_s;
             estimate.fresh = true;
-            estimate.valid = true;
+            estimate.valid = config.mode != Mode::Localization || !state.confidence.searching();
+            estimate.state = if config.mode == Mode::Localization {
+                state.confidence.machine.state
+            } else {
+                LocalizationState::Tracking
+            };
         }
     }
     // Carry forward with the odometry since the scan.
@@ -225,6 +369,7 @@ fn estimate_pose(
 pub struct LocalizationPlugin {
     particles: Particles,
     start: Pose2,
+    state: LocalizationState,
 }
 
 impl LocalizationPlugin {
@@ -236,6 +381,19 @@ impl LocalizationPlugin {
         } else {
             f.particles
         };
+        let global = match (&setup.prior_map, setup.config.mode, setup.start_known) {
+            (Some(map), Mode::Localization, false) => Some(map),
+            _ => None,
+        };
+        if let Some(map) = global {
+            let free = FreeSpace::new(map, f.recovery.clearance_m);
+            let mut rng = stream(setup.seed, 0, PURPOSE_INJECT, 0);
+            return Self {
+                particles: free.particles(f.recovery.initial_particles, &mut rng),
+                start: setup.start,
+                state: LocalizationState::Searching,
+            };
+        }
         let mut rng = stream(setup.seed, 0, 0, 0);
         let particles = Particles::around_pose(
             n,
@@ -247,6 +405,7 @@ impl LocalizationPlugin {
         Self {
             particles,
             start: setup.start,
+            state: LocalizationState::Tracking,
         }
     }
 }
@@ -254,11 +413,16 @@ impl LocalizationPlugin {
 impl Plugin for LocalizationPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(ParticleSet(self.particles.clone()))
-            .insert_resource(FilterState::default())
+            .insert_resource(FilterState {
+                confidence: Confidence::new(self.state),
+                ..Default::default()
+            })
+            .insert_resource(FilterHealth::default())
             .insert_resource(PoseEstimate {
                 pose: self.start,
                 pose_now: self.start,
-                valid: true,
+                valid: self.state == LocalizationState::Tracking,
+                state: self.state,
                 ..Default::default()
             })
             .add_systems(

@@ -13,11 +13,18 @@
 //! comes from two streams of one seed (odometry, and the lidar one `jump()` ahead), so
 //! the odometry noise does not depend on the lidar settings and the output is a function
 //! of the seed and the commands only.
+//!
+//! Faults ([`FaultsConfig`], none by default) act at the first sub-step ending at or
+//! after their time: kidnaps move the true pose, wheel slips the odometry, obstacles
+//! switch on and off in the true world; dropped and corrupted turns are measured as
+//! usual and then withheld or altered, with the corruption drawn from a third stream
+//! (the lidar's `jump()`ed again), so faults leave the other noise unchanged.
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::diff_drive::{RobotConfig, WheelTravel, wheel_travel_delta};
+use super::faults::{FaultPlayer, FaultStats, FaultsConfig};
 use super::lidar_sim::{LidarConfig, LidarSim};
 use super::wheel_odometry::{OdometryNoiseConfig, WheelOdometry};
 use super::world::World;
@@ -59,6 +66,8 @@ pub struct Simulator {
     /// True while the last sub-step was blocked: a contact already counted. The episode
     /// ends at the first sub-step that is not blocked (moving freely or standing still).
     in_contact: bool,
+    faults: FaultPlayer,
+    fault_rng: Xoshiro256PlusPlus,
 }
 
 impl Simulator {
@@ -87,6 +96,8 @@ impl Simulator {
         let odometry_rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut lidar_rng = odometry_rng.clone();
         lidar_rng.jump();
+        let mut fault_rng = lidar_rng.clone();
+        fault_rng.jump();
         Ok(Self {
             world,
             robot,
@@ -98,7 +109,41 @@ impl Simulator {
             lidar_rng,
             collision_count: 0,
             in_contact: false,
+            faults: FaultPlayer::default(),
+            fault_rng,
         })
+    }
+
+    /// The same simulator with `faults` (checked by [`FaultsConfig::validate`]).
+    ///
+    /// # Errors
+    /// The validation message.
+    pub fn with_faults(mut self, faults: FaultsConfig) -> Result<Self, String> {
+        self.faults = FaultPlayer::new(faults, &self.world)?;
+        if let Some(w) = self.faults.world_at(self.time_s) {
+            self.world = w;
+        }
+        Ok(self)
+    }
+
+    /// What the faults did so far.
+    pub fn fault_stats(&self) -> &FaultStats {
+        &self.faults.stats
+    }
+
+    /// Applies the faults due by `t`: the world's obstacles, kidnaps, odometry spikes.
+    fn apply_faults(&mut self, t: f64) {
+        if let Some(w) = self.faults.world_at(t) {
+            self.world = w;
+        }
+        let radius = self.robot.robot_radius_m;
+        if let Some(to) = self.faults.due_kidnap(t, self.pose, &self.world, radius) {
+            self.pose = to;
+            self.in_contact = false;
+        }
+        for delta in self.faults.due_slips(t) {
+            self.odometry.slip(&delta);
+        }
     }
 
     /// Advances by `dt_s` seconds under `cmd` (clamped by [`RobotConfig::wheel_speeds`]).
@@ -128,6 +173,9 @@ impl Simulator {
             } else {
                 t0 + (k + 1) as f64 * h
             };
+            if self.faults.is_active() {
+                self.apply_faults(t_end);
+            }
             let start = self.pose;
             let end = start.compose(&delta);
             let blocked = self.world.collides(end.x, end.y, self.robot.robot_radius_m);
@@ -174,6 +222,10 @@ impl Simulator {
         }
         self.time_s = t0 + dt_s;
         out.collision_count = self.collision_count;
+        if self.faults.is_active() {
+            self.faults
+                .filter_scans(&mut out.scans, &mut self.fault_rng);
+        }
         out
     }
 
