@@ -134,6 +134,9 @@ pub fn run_robot(
     let setup = StackSetup {
         config: stack,
         start: cfg.start,
+        // The robot is placed at the configured start (global localization on the
+        // robot is left to a later change).
+        start_known: true,
         seed: cfg.seed,
         prior_map: opts.map.clone(),
     };

@@ -98,8 +98,19 @@ fn assert_log_reads_back(record: &RecordSummary) {
     }
 }
 
+/// The rigs run on the wall clock, each with a fake world, a fake board, a fake lidar
+/// and the stack's threads: run in parallel on a 2-core machine, they starve each
+/// other's timing (a 1.4 s timesync gap was seen). One rig at a time.
+static ONE_RIG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_rig() -> std::sync::MutexGuard<'static, ()> {
+    // A failed test poisons the lock; the next rig is independent of it.
+    ONE_RIG.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn looper_on_the_fake_robot_localizes_keeps_timesync_and_records_a_replayable_log() {
+    let _rig = one_rig();
     // Arrange: the fakes in the hex arena, the robot config pointing at them.
     let rc = rig_config(11);
     let rig = FakeRig::start("e2e", &rc).expect("fakes start");
@@ -167,6 +178,7 @@ fn looper_on_the_fake_robot_localizes_keeps_timesync_and_records_a_replayable_lo
 
 #[test]
 fn faults_silent_lidar_unplugged_board_and_corrupt_packets_stop_the_robot_and_recover() {
+    let _rig = one_rig();
     // Arrange: 10 % of the board's packets and of the lidar's samples corrupted.
     let rc = rig_config(12);
     let rig = FakeRig::start("faults", &rc).expect("fakes start");
@@ -326,6 +338,7 @@ fn faults_silent_lidar_unplugged_board_and_corrupt_packets_stop_the_robot_and_re
 
 #[test]
 fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
+    let _rig = one_rig();
     // Arrange: the fakes, and a config file naming their ports.
     let rc = rig_config(13);
     let rig = FakeRig::start("sigterm", &rc).expect("fakes start");
@@ -417,6 +430,7 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
 
 #[test]
 fn localize_task_on_the_map_stays_put_and_finds_the_true_pose() {
+    let _rig = one_rig();
     // Arrange: the robot away from the origin, the particles spread around a start
     // guess that is 5 cm and 0.1 rad off; the true world as the map.
     let mut rc = rig_config(14);
