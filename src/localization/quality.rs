@@ -138,7 +138,8 @@ mod tests {
         assert!(spread(&p).1 < 1e-6);
         p.x = vec![0.0, 2.0, 1.0, 1.0];
         p.y = vec![1.0, 1.0, 0.0, 2.0];
-        p.theta = vec![0.0, 1.5708, 3.14159, -1.5708];
+        use std::f64::consts::{FRAC_PI_2, PI};
+        p.theta = vec![0.0, FRAC_PI_2, PI, -FRAC_PI_2];
         let (m, h) = spread(&p);
         assert!((m - 1.0).abs() < 1e-12, "{m}");
         assert!(h > 5.0, "uniform headings spread {h}");
