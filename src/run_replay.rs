@@ -117,8 +117,8 @@ pub struct RetimedScore {
     pub odometry_error_max_m: f64,
 }
 
-/// Samples either side over which `retime_bursts` looks for the least delay (1 s of a
-/// 100 Hz motion capture).
+/// Samples at each end of the reference from which `retime_bursts` takes its rate (1 s
+/// of a 100 Hz motion capture).
 const RETIME_WINDOW: usize = 100;
 
 /// Replays `stream` and writes the outputs; returns the metrics.

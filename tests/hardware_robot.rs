@@ -200,7 +200,13 @@ fn faults_silent_lidar_unplugged_board_and_corrupt_packets_stop_the_robot_and_re
         let moving = |b: &botlab::hardware::fake::board::BoardLog| {
             b.commands.iter().any(|c| c.1 != 0.0 || c.2 != 0.0)
         };
+        // A robot that never moves must fail the asserts below, not hang the join.
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
         while !moving(&board.log()) {
+            if std::time::Instant::now() > deadline {
+                safety.stop.store(true, Ordering::Release);
+                return;
+            }
             std::thread::sleep(Duration::from_millis(50));
         }
         std::thread::sleep(Duration::from_secs(4));

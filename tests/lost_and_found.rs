@@ -85,11 +85,17 @@ fn global_start_converges(rel: &str, tag: &str) {
         let l = &m.localization;
         let first = rows.first().expect("rows");
         let converged = *l.converged_at_s.first().expect("never converged");
-        let settled = rows
+        let after: Vec<f64> = rows
             .iter()
             .filter(|r| r.t >= converged - 1e-3)
             .map(|r| r.error_m)
-            .fold(0.0, f64::max);
+            .collect();
+        // A row without truth reads NaN, which the max below would skip.
+        assert!(
+            !after.is_empty() && after.iter().all(|e| e.is_finite()),
+            "{tag} seed {seed}: rows after convergence lack an error"
+        );
+        let settled = after.iter().cloned().fold(0.0, f64::max);
         eprintln!(
             "{tag} seed {seed}: {} particles spread, converged at {converged:.2} s, error then at most {settled:.4} m, mean {:.4} m, {:?} in {:.1} s (wall {:.1} s)",
             scenario.stack.filter.recovery.initial_particles,

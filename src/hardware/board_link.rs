@@ -22,7 +22,7 @@ use super::ports::{
 };
 use super::recorder::LogItem;
 use super::safety::{Hold, Watchdog, now_us};
-use crate::geometry::{Pose2, wrap_angle};
+use crate::geometry::Pose2;
 use crate::replay::lcm_codec::LcmMessage;
 use crate::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg};
 use crate::sensor::{Odometry, VelocityCommand};
@@ -84,11 +84,14 @@ impl BoardLink {
         while !self.shared.safety.stopping() {
             match open_port(&self.cfg.board_port, self.cfg.board_baud) {
                 Ok(port) => {
-                    backoff.reset();
                     self.shared.count(|c| c.board_opens += 1);
                     let _ = self.events.send(HwEvent::PortUp(Device::Board));
+                    let opened = std::time::Instant::now();
                     let why = self.serve(port);
                     let _ = self.events.send(HwEvent::PortDown(Device::Board, why));
+                    if !backoff.after_session(opened.elapsed(), &self.shared.safety) {
+                        break;
+                    }
                 }
                 Err(e) => {
                     let _ = self
@@ -229,11 +232,6 @@ impl BoardLink {
         };
         match msg {
             BoardMessage::Odometry(p) => {
-                let pose = Pose2::new(
-                    f64::from(p.x),
-                    f64::from(p.y),
-                    wrap_angle(f64::from(p.theta)),
-                );
                 let pm = PoseMsg {
                     utime: p.utime,
                     x: p.x,
@@ -241,8 +239,15 @@ impl BoardLink {
                     theta: p.theta,
                 };
                 if self.encoders.is_none() {
+                    // Recorded as received; a packet that passed both 8-bit checksums by
+                    // chance may still carry NaN or infinities, which must not reach
+                    // the filter (nor count as fresh odometry).
                     self.record(arrival_us, "ODOMETRY", pm.encode());
-                    self.feed(odometry(p.utime, pose), arrival_us);
+                    if [p.x, p.y, p.theta].iter().all(|v| v.is_finite()) {
+                        self.feed(pm.to_odometry(), arrival_us);
+                    } else {
+                        self.shared.count(|c| c.board_bad_messages += 1);
+                    }
                 } else {
                     self.record(arrival_us, "MBOT_ODOMETRY", pm.encode());
                 }

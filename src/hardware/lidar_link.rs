@@ -34,13 +34,16 @@ fn run(cfg: &HardwareConfig, shared: &Shared, events: &Sender<HwEvent>, log: &Se
     while !shared.safety.stopping() {
         match open_port(&cfg.lidar_port, cfg.lidar_baud) {
             Ok(port) => {
-                backoff.reset();
                 shared.count(|c| c.lidar_opens += 1);
                 shared.safety.set_lidar_up(true);
                 let _ = events.send(HwEvent::PortUp(Device::Lidar));
+                let opened = std::time::Instant::now();
                 let why = serve(cfg, shared, events, log, port);
                 shared.safety.set_lidar_up(false);
                 let _ = events.send(HwEvent::PortDown(Device::Lidar, why));
+                if !backoff.after_session(opened.elapsed(), &shared.safety) {
+                    break;
+                }
             }
             Err(e) => {
                 shared.safety.set_lidar_up(false);

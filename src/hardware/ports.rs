@@ -184,6 +184,19 @@ impl Backoff {
     pub fn reset(&mut self) {
         self.next = self.min;
     }
+
+    /// After a port that opened was served for `served`: a session shorter than the
+    /// shortest wait (a port that opens but fails at once) waits before the next open
+    /// instead of reopening in a tight loop; a longer one resets. False when a stop was
+    /// asked for during the wait.
+    pub fn after_session(&mut self, served: Duration, safety: &SafetyState) -> bool {
+        if served >= self.min {
+            self.reset();
+            true
+        } else {
+            sleep_unless_stopped(self.next_wait(), safety)
+        }
+    }
 }
 
 /// Sleeps `d` in short slices; returns false early if a stop was asked for.
@@ -210,6 +223,22 @@ mod tests {
         assert_eq!(waits, [ms(100), ms(200), ms(350), ms(350)]);
         b.reset();
         assert_eq!(b.next_wait(), ms(100));
+    }
+
+    #[test]
+    fn a_session_that_fails_at_once_waits_and_a_long_one_resets() {
+        let ms = Duration::from_millis;
+        let safety = SafetyState::default();
+        let mut b = Backoff::new(ms(20), ms(1000));
+        // Failing at once: each session waits, longer each time.
+        let t = std::time::Instant::now();
+        assert!(b.after_session(ms(1), &safety));
+        assert!(b.after_session(ms(1), &safety));
+        assert!(t.elapsed() >= ms(60), "{:?}", t.elapsed());
+        assert_eq!(b.next_wait(), ms(80));
+        // A session longer than the shortest wait starts over.
+        assert!(b.after_session(ms(25), &safety));
+        assert_eq!(b.next_wait(), ms(20));
     }
 
     #[test]

@@ -84,8 +84,12 @@ impl KldConfig {
 
     /// The number of distinct bins holding the particles `indices` of `p`.
     pub fn filled_bins(&self, p: &Particles, indices: &[usize]) -> usize {
+        // Resampling's indices repeat in runs (up to 20,000 for a few hundred
+        // particles): a repeat of the previous index adds no bin, so skip it.
+        let mut last = None;
         let bins: BTreeSet<(i64, i64, i64)> = indices
             .iter()
+            .filter(|&&i| last.replace(i) != Some(i))
             .map(|&i| {
                 (
                     (p.x[i] / self.bin_xy_m).floor() as i64,

@@ -74,10 +74,6 @@ pub struct FilterState {
     log_l: Vec<f64>,
     indices: Vec<usize>,
     scratch: Particles,
-    /// Scans weighed so far.
-    pub scans_weighed: u64,
-    /// Resampling passes so far.
-    pub resamples: u64,
     /// Confidence, lost state and recovery.
     confidence: Confidence,
 }
@@ -201,7 +197,6 @@ fn weigh_particles(
     let beams = points.hit.iter().filter(|&&h| h).count();
     let ln_w = log_per_beam_likelihood(&particles.0.weight, &state.log_l, beams);
     apply_log_likelihoods(&mut particles.0, &state.log_l);
-    state.scans_weighed += 1;
     let q = &mut health.latest;
     *q = FilterQuality {
         time_s: current.time_s,
@@ -269,7 +264,6 @@ fn resample_particles(
     }
     let mut rng = stream(seed.0, clock.tick, 2, 0);
     resample_to(p, target, &mut rng, &mut state.indices, &mut state.scratch);
-    state.resamples += 1;
     (q.resampled, q.particles) = (true, p.len());
     if p_inject > 0.0 || reseed {
         let mut rng = stream(seed.0, clock.tick, PURPOSE_INJECT, 0);

@@ -3,20 +3,16 @@
 //! [`cast_ray`](super::raycast::cast_ray) walks every cell a ray crosses (Amanatides &
 //! Woo): 30-100 cells for a typical beam. Here each cell also stores how far a ray may
 //! jump from anywhere inside it without meeting a blocking cell (sphere tracing, Hart
-//! 1996, on a grid). With `D` the distance, in cells, from the cell's centre to the
-//! nearest blocking cell's centre, every point of the cell lies within `√2/2` of its
-//! centre and every point of a blocking cell within `√2/2` of that cell's centre, so no
-//! blocking cell comes closer than
+//! 1996, on a grid): the distance between its square and the nearest blocking square,
 //!
-//! `s = D - √2`
+//! `s = min over blocking cells b of √(max(|dx_b| - 1, 0)² + max(|dy_b| - 1, 0)²)`,
 //!
-//! to any point of the cell (the table holds a tighter exact bound, the distance
-//! between the cells' squares; see [`RayMarcher::new`]). Where `s >= 1` the ray jumps
-//! by `s`; elsewhere (near walls)
-//! it takes one cell-walk step. Jumps only pass over free cells and the walk tests every
+//! with `(dx_b, dy_b)` the offset in cells (see [`RayMarcher::new`] for how one exact
+//! transform gives it). Where `s >= 1` the ray jumps by `s`; elsewhere (near walls) it
+//! takes one cell-walk step. Jumps only pass over free cells and the walk tests every
 //! cell it enters, so the first blocking cell is the one `cast_ray` finds, and its entry
 //! distance comes from the same boundary formula: the two agree to f32 rounding (tests
-//! compare them on random maps). Typical beams take 5-10 steps instead of 30-100.
+//! compare them on random maps). On the drive-square workload a ray takes about 5 steps.
 //!
 //! Everything is in cell units, `u = (x - origin_x) / res`, and in f32: the grid is at
 //! most a few thousand cells wide, where f32 keeps 1e-4 of a cell.
@@ -46,7 +42,7 @@ impl RayMarcher {
     /// `√(max(|dx| - 1, 0)² + max(|dy| - 1, 0)²)`: exactly the centre distance to the
     /// nearest cell of the blocking set grown by one cell all round (3 x 3). So one
     /// exact transform of the grown set gives each cell the largest safe jump that
-    /// holds for every point in it (better than `D - √2` from the centre distance).
+    /// holds for every point in it.
     pub fn new(geometry: &GridGeometry, blocks: impl Fn(usize) -> bool) -> Self {
         let (w, h) = (geometry.width, geometry.height);
         let blocked: Vec<bool> = (0..geometry.len()).map(blocks).collect();

@@ -62,8 +62,6 @@ pub struct SensorStream {
     pub short_scans: usize,
     /// Damaged regions of the file, one line each (file and byte offset).
     pub damage: Vec<String>,
-    /// The period each scan's beams were spread over, s (0: kept as stamped).
-    pub scan_period_s: f64,
 }
 
 /// A stream that could not be read.
@@ -143,7 +141,6 @@ impl SensorStream {
             }
         }
         let timing = timing.resolved(&s.scans);
-        s.scan_period_s = timing.spread_period_s;
         s.scans = s.scans.into_iter().map(|x| timing.apply(x)).collect();
         s.sort();
         if s.scans.is_empty() || s.odometry.is_empty() {
