@@ -25,9 +25,9 @@ use std::time::Instant;
 
 use botlab::mapping::Cell;
 use botlab::planning::astar::AstarConfig;
-use botlab::planning::course_suite::{SuiteOptions, run_suite_with};
+use botlab::eval::course_suite::{SuiteOptions, run_suite_with};
 use botlab::planning::grid_search::GridSearch;
-use botlab::planning::movingai::{Problem, read_map, read_scen};
+use botlab::eval::movingai::{Problem, read_map, read_scen};
 use botlab::planning::passability::{DIAGONAL, MOVES, PassabilityGrid, STRAIGHT};
 use pathfinding::prelude::astar;
 

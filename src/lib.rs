@@ -3,22 +3,21 @@
 #![forbid(unsafe_code)]
 
 pub mod app;
-pub mod bench;
+pub mod cli;
 pub mod config;
 pub mod control;
+pub mod core;
+pub mod eval;
 pub mod exploration;
 pub mod geometry;
 pub mod hardware;
+pub mod lcm;
 pub mod localization;
 pub mod mapping;
 pub mod output;
 pub mod planning;
 pub mod replay;
 pub mod run;
-pub mod run_replay;
-pub mod run_robot;
-pub mod scenario;
-pub mod schedule;
+pub mod scan;
 pub mod sensor;
 pub mod sim;
-pub mod text_file;

@@ -4,8 +4,9 @@
 mod common;
 
 use botlab::exploration::ExplorationState;
-use botlab::run::{Metrics, RunOptions, run_scenario};
-use botlab::scenario::Scenario;
+use botlab::output::report::Metrics;
+use botlab::run::sim::{RunOptions, run_scenario};
+use botlab::run::scenario::Scenario;
 
 fn explore(rel: &str, seed: u64) -> Metrics {
     let scenario = Scenario::load(&common::root().join(rel)).expect("scenario loads");
@@ -21,14 +22,14 @@ fn explore(rel: &str, seed: u64) -> Metrics {
     .expect("run");
     eprintln!(
         "{} seed {seed}: {:?}, explored {:.4}, home error {:.4} m, collisions {}, sim {:.1} s, wall {:.1} s, SLAM error mean {:.4} m",
-        m.scenario,
+        m.name,
         m.exploration_state,
         m.explored_fraction.unwrap_or(0.0),
         m.home_error_m.unwrap_or(f64::NAN),
-        m.collisions,
+        m.collisions.unwrap(),
         m.sim_time_s,
         m.wall_time_s,
-        m.pose_error_mean_m
+        m.pose_error_mean_m.unwrap()
     );
     assert!(out.join("map.png").exists());
     m
@@ -50,7 +51,7 @@ fn check(m: &Metrics) {
         "home error {:?} m",
         m.home_error_m
     );
-    assert_eq!(m.collisions, 0);
+    assert_eq!(m.collisions, Some(0));
 }
 
 #[test]

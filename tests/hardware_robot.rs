@@ -17,7 +17,7 @@ use botlab::mapping::map_file::read_map;
 use botlab::output::metrics::error_stats;
 use botlab::output::record::RunRecord;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::run_robot::{RobotOptions, RobotReport, RobotTask, run_robot};
+use botlab::run::robot::{RobotOptions, RobotReport, RobotTask, run_robot};
 use botlab::sim::lidar_sim::LidarConfig;
 use botlab::sim::world::World;
 
@@ -413,16 +413,16 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
     assert!(s.damage.is_empty() && !s.scans.is_empty() && !s.odometry.is_empty());
     // The encoder odometry fed to the stack (ODOMETRY) follows the board's own
     // (MBOT_ODOMETRY, kept in the log): the polarities and scale are right.
-    use botlab::replay::lcm_codec::LcmMessage;
-    let log = botlab::replay::lcm_log_io::LogFile::open(out.join("robot.log")).unwrap();
-    let events = log.read(botlab::replay::lcm_log::ReadMode::Strict).events;
+    use botlab::lcm::codec::LcmMessage;
+    let log = botlab::lcm::log_io::LogFile::open(out.join("robot.log")).unwrap();
+    let events = log.read(botlab::lcm::log::ReadMode::Strict).events;
     let last = |channel: &str| {
         let e = events
             .iter()
             .rev()
             .find(|e| e.channel == channel)
             .expect(channel);
-        botlab::replay::lcm_types::PoseMsg::decode(e.data)
+        botlab::lcm::types::PoseMsg::decode(e.data)
             .unwrap()
             .to_stamped()
             .pose

@@ -2,11 +2,15 @@
 
 mod common;
 
+use bevy_ecs::schedule::LogLevel;
+use botlab::config::StackOverrides;
+use botlab::control::plugin::MissionStatus;
 use botlab::geometry::StampedPose;
+use botlab::localization::config::FilterConfig;
 use botlab::output::metrics::error_stats;
 use botlab::output::tum::read_tum;
-use botlab::run::{RunOptions, run_scenario};
-use botlab::scenario::Scenario;
+use botlab::run::sim::{RunOptions, build_scenario_app, run_scenario};
+use botlab::run::scenario::Scenario;
 
 fn load(rel: &str) -> Scenario {
     Scenario::load(&common::root().join(rel)).expect("scenario loads")
@@ -42,7 +46,7 @@ fn looper_slam_error_is_small_and_three_times_below_dead_reckoning() {
         "all 4 laps driven"
     );
     assert_eq!(m.waypoints_reached, 16);
-    assert_eq!(m.collisions, 0);
+    assert_eq!(m.collisions, Some(0));
     assert!(
         s.mean_m <= 0.03,
         "SLAM mean error {:.4} m > 0.03 m",
@@ -61,23 +65,50 @@ fn looper_slam_error_is_small_and_three_times_below_dead_reckoning() {
 
 #[test]
 fn report_models_are_selectable_and_run_the_whole_lap() {
-    // The report's models are selectable and run; on the smoke lap they must still
-    // produce a full trajectory (their accuracy is what it is, and is printed).
+    // The report's models are what the filter runs with when asked for (not the
+    // defaults), they drive the whole smoke lap, and they give another trajectory.
     let scenario = load("scenarios/smoke.ron");
-    let out = common::scratch("smoke_report");
-    let m = run_scenario(
-        &scenario,
-        &RunOptions {
-            out_dir: Some(out),
+    let report = RunOptions {
+        stack: StackOverrides {
             report_models: true,
             ..Default::default()
         },
-    )
-    .unwrap();
-    eprintln!(
-        "report models on smoke: SLAM {:.4} m, odometry {:.4} m",
-        m.pose_error_mean_m, m.odometry_error_mean_m
+        ..Default::default()
+    };
+    let app = build_scenario_app(&scenario, &report, LogLevel::Error).unwrap();
+    let used = *app.world().resource::<FilterConfig>();
+    assert_eq!(
+        used,
+        FilterConfig {
+            particles: scenario.stack.filter.particles,
+            ..FilterConfig::report()
+        }
     );
-    assert!(m.scans > 100);
-    assert!(m.pose_error_mean_m.is_finite());
+    assert_ne!(used, scenario.stack.filter, "the smoke scenario must not already use them");
+    let run = |opts: &RunOptions, tag: &str| {
+        let out = common::scratch(tag);
+        let m = run_scenario(
+            &scenario,
+            &RunOptions {
+                out_dir: Some(out.clone()),
+                ..opts.clone()
+            },
+        )
+        .unwrap();
+        (m, std::fs::read_to_string(out.join("slam.tum")).unwrap())
+    };
+    let (m, tum) = run(&report, "smoke_report");
+    let (_, default_tum) = run(&RunOptions::default(), "smoke_default_models");
+    eprintln!(
+        "report models on smoke: SLAM {:.4} m, odometry {:.4} m, {}/{} waypoints",
+        m.pose_error_mean_m.unwrap(),
+        m.odometry_error_mean_m.unwrap(),
+        m.waypoints_reached,
+        m.waypoints_total
+    );
+    assert_eq!(m.mission_status, MissionStatus::Completed);
+    assert_eq!(m.waypoints_reached, m.waypoints_total);
+    assert!(m.waypoints_total > 0);
+    assert_eq!(m.collisions, Some(0));
+    assert_ne!(tum, default_tum, "the report's models changed nothing");
 }

@@ -5,8 +5,9 @@
 
 mod common;
 
-use botlab::run::{Metrics, RunOptions, run_scenario};
-use botlab::scenario::Scenario;
+use botlab::output::report::Metrics;
+use botlab::run::sim::{RunOptions, run_scenario};
+use botlab::run::scenario::Scenario;
 
 /// One row of `localization.csv`.
 #[derive(Debug)]
@@ -99,7 +100,7 @@ fn global_start_converges(rel: &str, tag: &str) {
         eprintln!(
             "{tag} seed {seed}: {} particles spread, converged at {converged:.2} s, error then at most {settled:.4} m, mean {:.4} m, {:?} in {:.1} s (wall {:.1} s)",
             scenario.stack.filter.recovery.initial_particles,
-            m.pose_error_mean_m,
+            m.pose_error_mean_m.unwrap(),
             m.mission_status,
             m.sim_time_s,
             m.wall_time_s
@@ -116,7 +117,7 @@ fn global_start_converges(rel: &str, tag: &str) {
             l.lost_at_s
         );
         assert_eq!(format!("{:?}", m.mission_status), "Completed");
-        assert_eq!(m.collisions, 0);
+        assert_eq!(m.collisions, Some(0));
     }
 }
 
@@ -171,7 +172,7 @@ fn kidnapped_robot_is_lost_within_2_s_recovers_within_10_s_and_finishes_over_fiv
             "seed {seed}: recovered at {recovered}"
         );
         assert_eq!(format!("{:?}", m.mission_status), "Completed");
-        assert_eq!(m.collisions, 0);
+        assert_eq!(m.collisions, Some(0));
     }
 }
 
@@ -185,10 +186,10 @@ fn looper_with_lidar_dropout_spurious_ranges_and_new_obstacles_completes_on_trac
         m.mission_status,
         m.waypoints_reached,
         m.waypoints_total,
-        m.collisions,
-        m.pose_error_mean_m,
-        m.pose_error_max_m,
-        m.odometry_error_mean_m,
+        m.collisions.unwrap(),
+        m.pose_error_mean_m.unwrap(),
+        m.pose_error_max_m.unwrap(),
+        m.odometry_error_mean_m.unwrap(),
         f.dropped_scans,
         f.spurious_beams,
         f.world_changes_s,
@@ -206,8 +207,8 @@ fn looper_with_lidar_dropout_spurious_ranges_and_new_obstacles_completes_on_trac
     );
     assert_eq!(format!("{:?}", m.mission_status), "Completed");
     assert_eq!(m.waypoints_reached, 8);
-    assert_eq!(m.collisions, 0);
-    assert!(m.pose_error_mean_m < 0.05, "{}", m.pose_error_mean_m);
+    assert_eq!(m.collisions, Some(0));
+    assert!(m.pose_error_mean_m.unwrap() < 0.05, "{}", m.pose_error_mean_m.unwrap());
     // The stack kept tracking: the faults are not mistaken for being lost.
     assert!(m.localization.lost_at_s.is_empty());
     assert_eq!(m.localization.injected_particles, 0);
@@ -225,16 +226,16 @@ fn wheel_slips_are_absorbed_and_the_looper_completes() {
         f.wheel_slips,
         m.localization.lost_at_s,
         m.localization.converged_at_s,
-        m.pose_error_mean_m,
-        m.pose_error_max_m,
+        m.pose_error_mean_m.unwrap(),
+        m.pose_error_max_m.unwrap(),
         m.mission_status,
-        m.collisions
+        m.collisions.unwrap()
     );
     assert_eq!(f.wheel_slips as usize, slips.len());
     let last = *slips.last().unwrap();
     assert!(settled.last().unwrap().is_some_and(|t| t <= last + 5.0));
     assert_eq!(format!("{:?}", m.mission_status), "Completed");
-    assert_eq!(m.collisions, 0);
+    assert_eq!(m.collisions, Some(0));
 }
 
 /// KLD sampling on a global start: the count after each resampling stays within the

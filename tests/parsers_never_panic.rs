@@ -18,8 +18,8 @@ use botlab::geometry::{Pose2, StampedPose};
 use botlab::mapping::map_file::{format_map, parse_map_bytes, read_map};
 use botlab::mapping::ros_map::{parse_pgm_yaml, read_pgm_yaml, write_pgm_yaml};
 use botlab::mapping::{GridGeometry, OccupancyGrid};
-use botlab::replay::lcm_log::{LogReader, ReadMode};
-use botlab::replay::lcm_log_io::LogWriter;
+use botlab::lcm::log::{LogReader, ReadMode};
+use botlab::lcm::log_io::LogWriter;
 use botlab::replay::recording::{Recording, recording_to_string};
 use botlab::sensor::{Beam, Odometry, Scan};
 use parser_harness::{ALL, Parser, check};
@@ -138,12 +138,12 @@ fn lcm_seeds(log: &[u8]) -> (Vec<Vec<u8>>, Vec<Vec<u8>>) {
     for e in &events {
         if !firsts
             .iter()
-            .any(|f: &&botlab::replay::lcm_log::Event| f.channel == e.channel)
+            .any(|f: &&botlab::lcm::log::Event| f.channel == e.channel)
         {
             firsts.push(e);
         }
     }
-    let write = |evs: &[&botlab::replay::lcm_log::Event]| {
+    let write = |evs: &[&botlab::lcm::log::Event]| {
         let mut w = LogWriter::new(Vec::new(), 0);
         for e in evs {
             w.write_event(e.timestamp_us, &e.channel, e.data).unwrap();

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use botlab::mapping::map_file::read_map;
 use botlab::planning::astar::AstarConfig;
-use botlab::planning::course_suite::{
+use botlab::eval::course_suite::{
     SuiteOptions, parse_poses, run_map, run_suite, run_suite_with,
 };
 

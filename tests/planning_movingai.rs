@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use botlab::planning::grid_search::GridSearch;
-use botlab::planning::movingai::{read_map, read_scen};
+use botlab::eval::movingai::{read_map, read_scen};
 
 #[test]
 fn astar_reproduces_every_optimal_length() {

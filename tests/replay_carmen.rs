@@ -6,7 +6,7 @@
 mod common;
 
 use botlab::replay::carmen::{LaserSource, read_carmen};
-use botlab::replay::relations::{
+use botlab::eval::relations::{
     INTEL_TIME_OFFSET_S, MATCH_TOLERANCE_S, read_relations, score_relations,
 };
 

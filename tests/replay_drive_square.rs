@@ -10,9 +10,10 @@ mod common;
 use botlab::config::StackConfig;
 use botlab::replay::retime::retime_bursts;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::run_replay::{ReplayMetrics, ReplayOptions, replay};
+use botlab::output::report::Metrics;
+use botlab::run::replay::{ReplayOptions, replay};
 
-fn run(timing: ScanTiming, name: &str) -> ReplayMetrics {
+fn run(timing: ScanTiming, name: &str) -> Metrics {
     let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
     let stream = SensorStream::from_lcm(&log, "TRUE_POSE", &timing).expect("the log reads");
     assert!(stream.damage.is_empty(), "{:?}", stream.damage);

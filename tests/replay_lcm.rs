@@ -9,13 +9,13 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use botlab::replay::course_channels::CourseMessage;
-use botlab::replay::lcm_codec::{DecodeError, LcmMessage};
-use botlab::replay::lcm_lidar::LidarMsg;
-use botlab::replay::lcm_log::{DamageKind, LogReader, ReadMode};
-use botlab::replay::lcm_log_io::{LogFile, LogWriter};
-use botlab::replay::lcm_slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
-use botlab::replay::lcm_types::PoseMsg;
+use botlab::lcm::channels::CourseMessage;
+use botlab::lcm::codec::{DecodeError, LcmMessage};
+use botlab::lcm::lidar::LidarMsg;
+use botlab::lcm::log::{DamageKind, LogReader, ReadMode};
+use botlab::lcm::log_io::{LogFile, LogWriter};
+use botlab::lcm::slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
+use botlab::lcm::types::PoseMsg;
 
 const DRIVE_SQUARE: &str = "botlab/logs/drive_square_10mx10m_5cm.log";
 const SWEEP: &str = "botlab/logs/sweep_convex_10mx10m_5cm_offcenter.log";

@@ -4,14 +4,14 @@
 
 mod common;
 
-use botlab::app::Mode;
+use botlab::core::Mode;
 use botlab::config::StackConfig;
 use botlab::geometry::StampedPose;
 use botlab::mapping::map_file::read_map;
 use botlab::output::coverage::occupied_agreement;
 use botlab::output::tum::read_tum;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::run_replay::{ReplayOptions, replay};
+use botlab::run::replay::{ReplayOptions, replay};
 
 /// Largest position error of `est` against `truth` after aligning their first poses.
 fn aligned_max_error(est: &[StampedPose], truth: &[StampedPose]) -> f64 {

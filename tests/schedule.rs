@@ -4,12 +4,13 @@
 mod common;
 
 use bevy_ecs::schedule::{LogLevel, Schedules};
-use botlab::app::{Mode, StackSetup, build_app, step};
-use botlab::control::plugin::Mission;
+use botlab::app::{StackSetup, build_app};
+use botlab::core::Mode;
+use botlab::run::tick_loop::step;
 use botlab::mapping::plugin::OccupancyMap;
-use botlab::run::{RunOptions, build_scenario_app};
-use botlab::scenario::Scenario;
-use botlab::schedule::Tick;
+use botlab::run::sim::{RunOptions, build_scenario_app};
+use botlab::run::scenario::Scenario;
+use botlab::core::schedule::Tick;
 use botlab::sim::plugin::SimPlugin;
 use botlab::sim::simulator::Simulator;
 use botlab::sim::world::World as TrueWorld;
@@ -59,10 +60,9 @@ fn localization_mode_keeps_the_map_frozen() {
         start_known: true,
         seed: 3,
         prior_map: Some(grid.clone()),
+        task: Some(s.task.clone()),
     };
-    let mut app = build_app(setup, SimPlugin::new(sim), LogLevel::Error);
-    app.world_mut()
-        .insert_resource(Mission::new(s.task.waypoints(&s.start)));
+    let mut app = build_app(&setup, SimPlugin::new(sim), LogLevel::Error);
     // Act.
     for _ in 0..300 {
         step(&mut app);
@@ -71,7 +71,7 @@ fn localization_mode_keeps_the_map_frozen() {
     let map = app.world().resource::<OccupancyMap>();
     assert_eq!(map.version, 0);
     assert!(map.grid == grid, "the frozen map changed");
-    let est = app.world().resource::<botlab::app::PoseEstimate>();
+    let est = app.world().resource::<botlab::core::PoseEstimate>();
     assert!(
         est.pose.distance(&s.start) > 0.1,
         "the robot never moved: {:?}",

@@ -2,5 +2,6 @@
 
 pub mod plugin;
 pub mod rtr;
+pub mod task;
 
 pub use rtr::{RtrConfig, RtrController, RtrPhase, Waypoint};

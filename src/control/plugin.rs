@@ -5,10 +5,9 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 use serde::Serialize;
 
-use super::rtr::{RtrController, RtrPhase, Waypoint};
-use crate::app::{CommandOut, LocalizationState, PoseEstimate, StackSetup};
-use crate::config::StackConfig;
-use crate::schedule::{RobotSystems, Tick};
+use super::rtr::{RtrConfig, RtrController, RtrPhase, Waypoint};
+use crate::core::schedule::{RobotSystems, Tick};
+use crate::core::{CommandOut, LocalizationState, PoseEstimate};
 use crate::sensor::VelocityCommand;
 
 /// Where the mission stands.
@@ -59,10 +58,14 @@ impl Mission {
     }
 }
 
-/// Drives toward the current waypoint; moves on when the controller is done with it.
+/// The controller's gains and limits.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig(pub RtrConfig);
+
+/// RTR control: drives toward the current waypoint; moves on when the controller is done with it.
 fn follow_waypoints(
     estimate: Res<PoseEstimate>,
-    config: Res<StackConfig>,
+    config: Res<ControllerConfig>,
     mut mission: ResMut<Mission>,
     mut out: ResMut<CommandOut>,
 ) {
@@ -71,7 +74,7 @@ fn follow_waypoints(
         // No pose to steer by: turn in place while the filter searches (safe for a
         // disc, and it shows the lidar the room from changing headings).
         if estimate.state != LocalizationState::Tracking {
-            out.0.angular_radps = config.controller.search_turn_radps;
+            out.0.angular_radps = config.0.search_turn_radps;
         }
         return;
     }
@@ -83,7 +86,7 @@ fn follow_waypoints(
         };
         out.0 = mission
             .controller
-            .command(&estimate.pose_now, &target, &config.controller);
+            .command(&estimate.pose_now, &target, &config.0);
         if mission.controller.phase != RtrPhase::Done {
             break;
         }
@@ -92,19 +95,23 @@ fn follow_waypoints(
     }
 }
 
-/// The control plugin.
-pub struct ControlPlugin;
+/// The control plugin: follows `waypoints` (a task's; a planner replaces them).
+pub struct ControlPlugin {
+    config: RtrConfig,
+    waypoints: Vec<Waypoint>,
+}
 
 impl ControlPlugin {
-    /// The controller for `setup` (its gains are read from the stack config).
-    pub fn new(_setup: &StackSetup) -> Self {
-        Self
+    /// The controller with `config`, starting on the mission through `waypoints`.
+    pub fn new(config: RtrConfig, waypoints: Vec<Waypoint>) -> Self {
+        Self { config, waypoints }
     }
 }
 
 impl Plugin for ControlPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Mission>()
+        app.insert_resource(Mission::new(self.waypoints.clone()))
+            .insert_resource(ControllerConfig(self.config))
             .add_systems(Tick, follow_waypoints.in_set(RobotSystems::Control));
     }
 }

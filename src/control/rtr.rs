@@ -61,7 +61,7 @@ impl Default for RtrConfig {
 impl RtrConfig {
     /// Checks every value is finite and positive; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        crate::config::require_positive(&[
+        crate::core::config_file::require_positive(&[
             ("kt", self.kt),
             ("kr", self.kr),
             ("max_linear_mps", self.max_linear_mps),
@@ -74,7 +74,7 @@ impl RtrConfig {
                 self.max_drive_heading_error_rad,
             ),
         ])?;
-        crate::config::require_non_negative(&[("search_turn_radps", self.search_turn_radps)])
+        crate::core::config_file::require_non_negative(&[("search_turn_radps", self.search_turn_radps)])
     }
 }
 

@@ -16,8 +16,7 @@ use super::frontier::{
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
 use crate::planning::astar::{AstarConfig, NoPathReason};
-use crate::planning::obstacle_distance::ObstacleDistanceGrid;
-use crate::planning::plugin::START_SEARCH_M;
+use crate::planning::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
 
 /// The explorer's parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,17 +1,17 @@
-//! Adapts the explorer to the tick (`Explore` stage): reads the map, the distances, the
-//! pose and how the last plan and mission went; sets the next goal for `Plan`.
+//! Adapts the explorer to the tick (`Explore` stage, frontier selection): reads the
+//! map, the distances, the pose and how the last plan and mission went; sets the next
+//! goal for `Plan`.
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
-use super::explorer::{Decision, ExplorationState, Explorer, Progress};
-use crate::app::{PoseEstimate, StackSetup, TickClock};
-use crate::config::StackConfig;
+use super::explorer::{Decision, ExplorationConfig, ExplorationState, Explorer, Progress};
 use crate::control::Waypoint;
 use crate::control::plugin::{Mission, MissionStatus};
+use crate::core::schedule::{RobotSystems, Tick};
+use crate::core::{PoseEstimate, TickClock};
 use crate::mapping::plugin::OccupancyMap;
-use crate::planning::plugin::{ObstacleDistances, PathPlan, PlanStatus};
-use crate::schedule::{RobotSystems, Tick};
+use crate::planning::plugin::{ObstacleDistances, PathPlan, PlanStatus, PlannerConfig};
 
 /// The explorer, when the task is exploration (`None` otherwise: the plugin is part of
 /// every app, idle unless asked).
@@ -25,6 +25,10 @@ impl Exploration {
     }
 }
 
+/// The explorer's parameters.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct ExplorerConfig(pub ExplorationConfig);
+
 /// One explorer decision per tick.
 #[allow(clippy::too_many_arguments)]
 fn explore(
@@ -32,7 +36,8 @@ fn explore(
     estimate: Res<PoseEstimate>,
     map: Res<OccupancyMap>,
     distances: Res<ObstacleDistances>,
-    config: Res<StackConfig>,
+    planner: Res<PlannerConfig>,
+    config: Res<ExplorerConfig>,
     mut plan: ResMut<PathPlan>,
     mut mission: ResMut<Mission>,
     mut exploration: ResMut<Exploration>,
@@ -50,13 +55,7 @@ fn explore(
             _ => None,
         },
     };
-    let decision = explorer.step(
-        &map.grid,
-        &distances.grid,
-        &progress,
-        &config.planning,
-        &config.exploration,
-    );
+    let decision = explorer.step(&map.grid, &distances.grid, &progress, &planner.0, &config.0);
     match decision {
         Decision::Continue => {}
         Decision::GoTo((x, y), theta) => plan.set_goal(Waypoint { x, y, theta }),
@@ -67,19 +66,27 @@ fn explore(
     }
 }
 
-/// The exploration plugin.
-pub struct ExplorationPlugin;
+/// The exploration plugin: explores from `start` when given (the Dungeon Explorer),
+/// idle otherwise.
+pub struct ExplorationPlugin {
+    config: ExplorationConfig,
+    explore_from: Option<crate::geometry::Pose2>,
+}
 
 impl ExplorationPlugin {
-    /// The plugin (the explorer itself is inserted by the task).
-    pub fn new(_setup: &StackSetup) -> Self {
-        Self
+    /// The plugin with `config`; it explores (then returns to `explore_from`) when given.
+    pub fn new(config: ExplorationConfig, explore_from: Option<crate::geometry::Pose2>) -> Self {
+        Self {
+            config,
+            explore_from,
+        }
     }
 }
 
 impl Plugin for ExplorationPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Exploration>()
+        app.insert_resource(Exploration(self.explore_from.map(Explorer::new)))
+            .insert_resource(ExplorerConfig(self.config))
             .add_systems(Tick, explore.in_set(RobotSystems::Explore));
     }
 }

@@ -23,8 +23,8 @@ use super::ports::{
 use super::recorder::LogItem;
 use super::safety::{Hold, Watchdog, now_us};
 use crate::geometry::Pose2;
-use crate::replay::lcm_codec::LcmMessage;
-use crate::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg};
+use crate::lcm::codec::LcmMessage;
+use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg};
 use crate::sensor::{Odometry, VelocityCommand};
 
 /// Re-send the (unchanged) command this often, so a board that missed one catches up.

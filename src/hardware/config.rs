@@ -10,9 +10,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::encoder_odometry::EncoderConfig;
-use crate::config::{StackConfig, require_positive};
+use crate::config::StackConfig;
+use crate::core::config_file::require_positive;
 use crate::geometry::Pose2;
-use crate::scenario::{ScenarioError, parse_ron, read_config_text};
+use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 use crate::sim::diff_drive::RobotConfig;
 
 /// Where the stack's odometry comes from.
@@ -122,15 +123,15 @@ impl Default for HardwareConfig {
 
 impl HardwareConfig {
     /// Reads and checks a config file; errors name the file, the line or the field.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
         Self::parse(&read_config_text(path)?, &path.display().to_string())
     }
 
     /// Parses and checks config text; `file` names it in errors.
-    pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
+    pub fn parse(text: &str, file: &str) -> Result<Self, ConfigError> {
         let c: Self = parse_ron(text, file)?;
         c.validate()
-            .map_err(|(field, message)| ScenarioError::Invalid {
+            .map_err(|(field, message)| ConfigError::Invalid {
                 file: file.to_string(),
                 field,
                 message,

@@ -20,8 +20,8 @@ use super::recorder::LogItem;
 use super::rplidar::Request;
 use super::rplidar_stream::{LidarDecoder, LidarEvent};
 use super::safety::now_us;
-use crate::replay::lcm_codec::LcmMessage;
-use crate::replay::lcm_lidar::LidarMsg;
+use crate::lcm::codec::LcmMessage;
+use crate::lcm::lidar::LidarMsg;
 
 /// The lidar thread's body (start it with `ports::spawn_link`).
 pub fn run_lidar(ctx: LinkContext) {

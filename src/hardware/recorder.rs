@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 
-use crate::replay::lcm_log_io::{LogError, LogWriter};
+use crate::lcm::log_io::{LogError, LogWriter};
 
 /// One message to record.
 #[derive(Clone, Debug)]
@@ -129,8 +129,8 @@ fn record<W: std::io::Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::replay::lcm_log::ReadMode;
-    use crate::replay::lcm_log_io::LogFile;
+    use crate::lcm::log::ReadMode;
+    use crate::lcm::log_io::LogFile;
 
     #[test]
     fn records_flushes_while_running_and_on_finish() {

@@ -11,8 +11,8 @@ use super::free_space::FreeSpace;
 use super::particles::Particles;
 use super::quality::{FilterQuality, scan_fit, spread};
 use super::recovery::{LikelihoodAverages, RecoveryConfig, StateMachine};
-use super::scan_points::ScanPoints;
-use crate::app::LocalizationState;
+use crate::sensor::scan_points::ScanPoints;
+use crate::core::LocalizationState;
 use crate::mapping::OccupancyGrid;
 use crate::mapping::distance_grid::distance_transform;
 

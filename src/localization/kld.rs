@@ -62,7 +62,7 @@ impl KldConfig {
         if !(self.min_particles >= 1 && self.max_particles >= self.min_particles) {
             return Err("min_particles must be >= 1 and <= max_particles".into());
         }
-        crate::config::require_positive(&[
+        crate::core::config_file::require_positive(&[
             ("bin_xy_m", self.bin_xy_m),
             ("bin_theta_rad", self.bin_theta_rad),
             ("epsilon", self.epsilon),

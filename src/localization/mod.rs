@@ -2,6 +2,7 @@
 //! stages). The algorithm files are plain functions; `plugin.rs` adapts them.
 
 pub mod confidence;
+pub mod config;
 pub mod free_space;
 pub mod kld;
 pub mod motion_model;
@@ -9,10 +10,7 @@ pub mod particles;
 pub mod plugin;
 pub mod quality;
 pub mod recovery;
-pub mod report_baseline;
 pub mod resample;
-pub mod rng;
-pub mod scan_points;
 pub mod sensor_model;
 
 pub use kld::KldConfig;

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::particles::Particles;
-use super::rng::{CHUNK, stream};
+use crate::core::rng::{CHUNK, stream};
 use crate::geometry::{Pose2, wrap_angle};
 
 /// Noise of the action model. The defaults cover real MBot odometry, whose heading
@@ -73,7 +73,7 @@ impl ActionModelConfig {
 
     /// Checks every value is finite and not negative; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        crate::config::require_non_negative(&[
+        crate::core::config_file::require_non_negative(&[
             ("rot_std_per_rad", self.rot_std_per_rad),
             ("rot_std_per_m", self.rot_std_per_m),
             ("trans_std_per_m", self.trans_std_per_m),

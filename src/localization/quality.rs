@@ -15,9 +15,9 @@
 use serde::Serialize;
 
 use super::particles::Particles;
-use crate::app::LocalizationState;
+use crate::core::LocalizationState;
 use crate::geometry::Pose2;
-use crate::localization::scan_points::ScanPoints;
+use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::GridGeometry;
 
 /// The filter's figures at one weighed scan (a row of `localization.csv`).

@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 use rand_distr::{Distribution, Normal};
 
 use super::particles::Particles;
-use crate::app::LocalizationState;
+use crate::core::LocalizationState;
 use crate::geometry::wrap_angle;
 
 /// Global localization, lost detection and recovery (localization mode only: on a map
@@ -131,7 +131,7 @@ impl RecoveryConfig {
         if self.initial_particles == 0 {
             return Err("initial_particles must be > 0".into());
         }
-        crate::config::require_positive(&[
+        crate::core::config_file::require_positive(&[
             ("fit_distance_m", self.fit_distance_m),
             ("converged_spread_m", self.converged_spread_m),
             ("converged_heading_rad", self.converged_heading_rad),
@@ -140,7 +140,7 @@ impl RecoveryConfig {
             ("reseed_period_s", self.reseed_period_s),
             ("converged_ratio", self.converged_ratio),
         ])?;
-        crate::config::require_non_negative(&[
+        crate::core::config_file::require_non_negative(&[
             ("clearance_m", self.clearance_m),
             ("search_jitter_xy_m", self.search_jitter_xy_m),
             ("search_jitter_theta_rad", self.search_jitter_theta_rad),
@@ -370,7 +370,7 @@ mod tests {
         let mut p = Particles::at_pose(2000, crate::geometry::Pose2::new(1.0, 2.0, 3.1));
         let mut skip = vec![false; 2000];
         skip[7] = true;
-        let mut rng = crate::localization::rng::stream(1, 2, 3, 4);
+        let mut rng = crate::core::rng::stream(1, 2, 3, 4);
         roughen(&mut p, 0.01, 0.02, &skip, &mut rng);
         assert_eq!((p.x[7], p.y[7], p.theta[7]), (1.0, 2.0, 3.1));
         let (sm, sr) = crate::localization::quality::spread(&p);

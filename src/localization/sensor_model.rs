@@ -21,8 +21,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::particles::Particles;
-use super::rng::CHUNK;
-use super::scan_points::ScanPoints;
+use crate::core::rng::CHUNK;
+use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::distance_grid::distance_transform;
 use crate::mapping::ray_march::RayMarcher;
 use crate::mapping::{GridGeometry, OccupancyGrid};

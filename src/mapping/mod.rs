@@ -2,6 +2,7 @@
 //! from it (distance transforms, ray casts). Runs in the `Map` and `Distances` stages.
 
 pub mod bresenham;
+pub mod config;
 pub mod distance_grid;
 pub mod grid;
 pub mod log_odds;

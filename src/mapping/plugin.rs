@@ -1,14 +1,19 @@
-//! Adapts scan insertion to the tick (`Map` stage): the current scan goes into the map
+//! Adapts scan insertion to the tick (`Map` stage): the prepared scan goes into the map
 //! at the pose estimate, except in localization mode, where the map is frozen.
+//!
+//! In mapping mode, where no particle filter runs, the plugin also writes the pose
+//! estimate (`Estimate` stage): the known pose at each scan (the simulator's truth, a
+//! log's pose channel), carried forward by odometry like the filter's.
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
-use super::grid::{GridGeometry, OccupancyGrid};
+use super::config::MapConfig;
+use super::grid::OccupancyGrid;
 use super::scan_inserter::OncePerScanInserter;
-use crate::app::{CurrentScan, Mode, PoseEstimate, StackSetup};
-use crate::config::StackConfig;
-use crate::schedule::{RobotSystems, Tick};
+use crate::core::schedule::{RobotSystems, Tick};
+use crate::core::{Mode, PoseEstimate, PreparedScan};
+use crate::geometry::Pose2;
 
 /// The map the stack builds or localizes on, with a version that changes whenever
 /// its cells do (derived data such as the likelihood field rebuild on a new version).
@@ -20,18 +25,19 @@ pub struct OccupancyMap {
     pub version: u64,
 }
 
-/// Inserts the current scan at the estimate, each beam from its de-skewed origin.
+/// Inserts the prepared scan at the estimate, each beam from its de-skewed origin.
 fn update_map(
-    current: Res<CurrentScan>,
+    scan: Res<PreparedScan>,
     estimate: Res<PoseEstimate>,
-    config: Res<StackConfig>,
+    mode: Res<Mode>,
+    config: Res<MapConfig>,
     mut map: ResMut<OccupancyMap>,
     mut inserter: Local<Inserter>,
 ) {
-    if config.mode == Mode::Localization || !estimate.fresh {
+    if *mode == Mode::Localization || !estimate.fresh {
         return;
     }
-    let Some(points) = &current.points else {
+    let Some(points) = &scan.points else {
         return;
     };
     let pose = estimate.pose;
@@ -45,8 +51,22 @@ fn update_map(
             points.hit[i],
         )
     });
-    inserter.0.insert(&mut map.grid, rays, &config.map.insert);
+    inserter.0.insert(&mut map.grid, rays, &config.insert);
     map.version += 1;
+}
+
+/// Mapping mode's estimate: the known pose at each scan, carried forward by odometry.
+fn estimate_known_pose(scan: Res<PreparedScan>, mut estimate: ResMut<PoseEstimate>) {
+    estimate.fresh = false;
+    if scan.points.is_some()
+        && let Some(pose) = scan.known_pose
+    {
+        estimate.pose = pose;
+        estimate.time_s = scan.time_s;
+        estimate.fresh = true;
+        estimate.valid = true;
+    }
+    estimate.carry_forward(scan.odometry, scan.odometry_now);
 }
 
 /// Scratch of the scan inserter, kept between ticks.
@@ -56,25 +76,25 @@ struct Inserter(OncePerScanInserter);
 /// The mapping plugin.
 pub struct MappingPlugin {
     grid: OccupancyGrid,
+    config: MapConfig,
+    known_poses_from: Option<Pose2>,
 }
 
 impl MappingPlugin {
-    /// Starts from the prior map when there is one, else an unknown grid.
-    pub fn new(setup: &StackSetup) -> Self {
+    /// Builds on `grid` (see [`MapConfig::initial_grid`]) with `config`.
+    pub fn new(grid: OccupancyGrid, config: MapConfig) -> Self {
         Self {
-            grid: Self::initial_grid(setup),
+            grid,
+            config,
+            known_poses_from: None,
         }
     }
 
-    /// The map a run starts from: the prior map, or an unknown grid of the configured
-    /// size centred on the origin.
-    pub fn initial_grid(setup: &StackSetup) -> OccupancyGrid {
-        setup.prior_map.clone().unwrap_or_else(|| {
-            OccupancyGrid::new(GridGeometry::centered(
-                setup.config.map.size_m,
-                setup.config.map.meters_per_cell,
-            ))
-        })
+    /// Mapping mode: the plugin also writes the pose estimate from the known poses,
+    /// starting at `start`.
+    pub fn with_known_poses(mut self, start: Pose2) -> Self {
+        self.known_poses_from = Some(start);
+        self
     }
 }
 
@@ -84,6 +104,16 @@ impl Plugin for MappingPlugin {
             grid: self.grid.clone(),
             version: 0,
         })
+        .insert_resource(self.config)
         .add_systems(Tick, update_map.in_set(RobotSystems::Map));
+        if let Some(start) = self.known_poses_from {
+            app.insert_resource(PoseEstimate {
+                pose: start,
+                pose_now: start,
+                valid: true,
+                ..Default::default()
+            })
+            .add_systems(Tick, estimate_known_pose.in_set(RobotSystems::Estimate));
+        }
     }
 }

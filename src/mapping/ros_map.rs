@@ -108,7 +108,7 @@ pub fn write_pgm_yaml(
 
 /// Reads a map_server map: the YAML at `yaml_path` and the PGM it names.
 pub fn read_pgm_yaml(yaml_path: &Path) -> Result<OccupancyGrid, RosMapError> {
-    let text = crate::text_file::read_to_string(yaml_path).map_err(io_error(yaml_path))?;
+    let text = crate::core::text_file::read_to_string(yaml_path).map_err(io_error(yaml_path))?;
     let meta = parse_yaml(&text, yaml_path)?;
     let pgm_path = yaml_path
         .parent()

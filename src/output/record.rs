@@ -4,10 +4,10 @@
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
-use crate::app::{PoseEstimate, SensorInbox};
+use crate::core::{PoseEstimate, SensorInbox};
 use crate::geometry::StampedPose;
 use crate::localization::plugin::{FilterHealth, FilterQuality};
-use crate::schedule::{RobotSystems, Tick};
+use crate::core::schedule::{RobotSystems, Tick};
 
 /// Everything recorded during a run, time-sorted.
 #[derive(Resource, Clone, Debug, Default)]
@@ -36,10 +36,13 @@ fn push_sorted(track: &mut Vec<StampedPose>, p: StampedPose) {
 fn record_run(
     inbox: Res<SensorInbox>,
     estimate: Res<PoseEstimate>,
-    health: Res<FilterHealth>,
+    health: Option<Res<FilterHealth>>,
     mut record: ResMut<RunRecord>,
 ) {
-    if health.fresh {
+    // No filter in mapping mode: nothing to record of its health.
+    if let Some(health) = health
+        && health.fresh
+    {
         record.quality.push(health.latest);
     }
     if estimate.fresh {

@@ -35,7 +35,7 @@ pub fn write_tum(path: &Path, track: &[StampedPose]) -> std::io::Result<()> {
 /// the file and line.
 pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, String> {
     let text =
-        crate::text_file::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        crate::core::text_file::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     parse_tum(&text, &path.display().to_string())
 }
 

@@ -3,10 +3,7 @@
 //! test suite and the Moving AI optimal-length problems.
 
 pub mod astar;
-pub mod course_report;
-pub mod course_suite;
 pub mod grid_search;
-pub mod movingai;
 pub mod obstacle_distance;
 pub mod open_list;
 pub mod passability;

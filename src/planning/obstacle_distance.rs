@@ -52,6 +52,10 @@ pub struct ObstacleDistanceGrid {
     stamp: u64,
 }
 
+/// How far from the robot a clear start cell is looked for by
+/// [`ObstacleDistanceGrid::nearest_traversable`] when planning from the robot, m.
+pub const START_SEARCH_M: f64 = 0.3;
+
 impl ObstacleDistanceGrid {
     /// The distance grid of `grid`.
     pub fn new(grid: &OccupancyGrid) -> Self {

@@ -6,14 +6,15 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::astar::{AstarPlanner, NoPathReason};
-use super::obstacle_distance::ObstacleDistanceGrid;
+use super::astar::AstarConfig;
+use super::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
 use super::simplify::{path_is_clear, simplify};
-use crate::app::{PoseEstimate, StackSetup};
-use crate::config::StackConfig;
 use crate::control::Waypoint;
 use crate::control::plugin::Mission;
+use crate::core::PoseEstimate;
+use crate::core::schedule::{RobotSystems, Tick};
+use crate::mapping::OccupancyGrid;
 use crate::mapping::plugin::OccupancyMap;
-use crate::schedule::{RobotSystems, Tick};
 
 /// The obstacle distance grid of the current map.
 #[derive(Resource, Clone, Debug)]
@@ -25,6 +26,10 @@ pub struct ObstacleDistances {
     /// True when the distances changed this tick.
     pub changed: bool,
 }
+
+/// A*'s parameters, as the planning and exploration systems read them.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct PlannerConfig(pub AstarConfig);
 
 /// Where a plan stands.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -73,11 +78,8 @@ impl PathPlan {
     }
 }
 
-/// How far from the robot a clear start cell is looked for, m.
-pub const START_SEARCH_M: f64 = 0.3;
-
-/// Brings the distance grid up to date with the map (recomputing only when some cell
-/// changed between obstacle and free).
+/// Brushfire: brings the obstacle distance grid up to date with the map (recomputing
+/// only when some cell changed between obstacle and free).
 fn update_distances(
     map: Res<OccupancyMap>,
     plan: Res<PathPlan>,
@@ -92,16 +94,16 @@ fn update_distances(
     }
 }
 
-/// Plans to the goal when it is new, or when the map changed under the path ahead.
+/// A*: plans to the goal when it is new, or when the map changed under the path ahead.
 fn plan_path(
     estimate: Res<PoseEstimate>,
     distances: Res<ObstacleDistances>,
-    config: Res<StackConfig>,
+    config: Res<PlannerConfig>,
     mut plan: ResMut<PathPlan>,
     mut mission: ResMut<Mission>,
 ) {
     let Some(goal) = plan.goal else { return };
-    let radius = config.planning.robot_radius_m;
+    let radius = config.0.robot_radius_m;
     let replan = match plan.status {
         PlanStatus::Pending => true,
         PlanStatus::Planned if distances.changed => {
@@ -128,7 +130,7 @@ fn plan_path(
     plan.plans += 1;
     match plan
         .planner
-        .plan(&distances.grid, start, (goal.x, goal.y), &config.planning)
+        .plan(&distances.grid, start, (goal.x, goal.y), &config.0)
     {
         Ok(path) => {
             plan.path = simplify(&distances.grid, radius, &path);
@@ -160,14 +162,15 @@ fn plan_path(
 /// The planning plugin.
 pub struct PlanningPlugin {
     distances: ObstacleDistanceGrid,
+    config: AstarConfig,
 }
 
 impl PlanningPlugin {
-    /// Distances for the starting map of `setup`.
-    pub fn new(setup: &StackSetup) -> Self {
-        let grid = crate::mapping::plugin::MappingPlugin::initial_grid(setup);
+    /// Plans with `config`, starting from the distances of the run's first map.
+    pub fn new(first_map: &OccupancyGrid, config: AstarConfig) -> Self {
         Self {
-            distances: ObstacleDistanceGrid::new(&grid),
+            distances: ObstacleDistanceGrid::new(first_map),
+            config,
         }
     }
 }
@@ -179,6 +182,7 @@ impl Plugin for PlanningPlugin {
             map_version: 0,
             changed: true,
         })
+        .insert_resource(PlannerConfig(self.config))
         .init_resource::<PathPlan>()
         .add_systems(Tick, update_distances.in_set(RobotSystems::Distances))
         .add_systems(Tick, plan_path.in_set(RobotSystems::Plan));

@@ -176,7 +176,7 @@ pub fn read_text_file<T>(
 ) -> Result<T, TextFileError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    match crate::text_file::read_to_string(path) {
+    match crate::core::text_file::read_to_string(path) {
         Ok(text) => parse(&text, &file),
         Err(source) => Err(TextFileError::Io { file, source }),
     }

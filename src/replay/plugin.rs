@@ -6,8 +6,8 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::stream::SensorStream;
-use crate::app::{SensorInbox, TickClock};
-use crate::schedule::{RobotSystems, Tick};
+use crate::core::{SensorInbox, TickClock};
+use crate::core::schedule::{RobotSystems, Tick};
 
 /// The stream and how far it has been delivered.
 #[derive(Resource, Clone, Debug)]

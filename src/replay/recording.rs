@@ -225,7 +225,7 @@ pub fn recording_to_string(rec: &Recording) -> Result<String, String> {
 pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = crate::text_file::read_to_string(path).map_err(|source| RecordingError::Io {
+    let text = crate::core::text_file::read_to_string(path).map_err(|source| RecordingError::Io {
         file: file.clone(),
         source,
     })?;

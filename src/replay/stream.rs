@@ -14,9 +14,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::course_channels::CourseMessage;
-use super::lcm_log::ReadMode;
-use super::lcm_log_io::{LogError, LogFile};
+use crate::lcm::channels::CourseMessage;
+use crate::lcm::log::ReadMode;
+use crate::lcm::log_io::{LogError, LogFile};
 use crate::geometry::StampedPose;
 use crate::sensor::{Odometry, Scan};
 

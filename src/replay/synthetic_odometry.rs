@@ -23,14 +23,14 @@
 //! of a distance `D` they add up to `std · D / √N`; the bias terms add up to
 //! `trans_scale_bias · D` and `rot_drift_rad_per_m · D` whatever the step. Times are
 //! copied from the input. Randomness: one seeded xoshiro stream
-//! ([`crate::localization::rng::stream`]), four normals per step.
+//! ([`crate::core::rng::stream`]), four normals per step.
 
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{Pose2, StampedPose, wrap_angle};
 use crate::localization::motion_model::RtrMotion;
-use crate::localization::rng::stream;
+use crate::core::rng::stream;
 
 /// The stream purpose of synthetic odometry noise (keys the random stream).
 const PURPOSE: u64 = 0x0D0_5E7;

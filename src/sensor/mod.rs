@@ -6,6 +6,8 @@
 //! `theta - thetas[i]`); sources convert with `angle_rad = -thetas[i]`, so no algorithm
 //! ever sees the lidar's own convention.
 
+pub mod scan_points;
+
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Pose2;

@@ -74,7 +74,7 @@ pub struct WheelTravel {
 impl RobotConfig {
     /// Checks the values; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
-        crate::config::require_positive(&[
+        crate::core::config_file::require_positive(&[
             ("wheel_radius_m", self.wheel_radius_m),
             ("base_radius_m", self.base_radius_m),
             ("robot_radius_m", self.robot_radius_m),

@@ -18,20 +18,20 @@ use std::path::{Path, PathBuf};
 use botlab::config::StackConfig;
 use botlab::mapping::map_file::{format_map, parse_map_bytes};
 use botlab::mapping::ros_map::parse_pgm_yaml;
-use botlab::planning::{course_suite, movingai};
+use botlab::eval::{course_suite, movingai};
 use botlab::replay::carmen::parse_carmen;
 use botlab::replay::carmen_stream::{carmen_stream, sorted_laser_poses};
-use botlab::replay::course_channels::CourseMessage;
-use botlab::replay::lcm_codec::LcmMessage;
-use botlab::replay::lcm_lidar::LidarMsg;
-use botlab::replay::lcm_log::{LogReader, ReadMode};
-use botlab::replay::lcm_log_io::{LogFile, LogWriter};
-use botlab::replay::lcm_slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
-use botlab::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
+use botlab::lcm::channels::CourseMessage;
+use botlab::lcm::codec::LcmMessage;
+use botlab::lcm::lidar::LidarMsg;
+use botlab::lcm::log::{LogReader, ReadMode};
+use botlab::lcm::log_io::{LogFile, LogWriter};
+use botlab::lcm::slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
+use botlab::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
 use botlab::replay::recording::{parse_recording, recording_to_string};
-use botlab::replay::relations::parse_relations;
+use botlab::eval::relations::parse_relations;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::scenario::{Scenario, WorldSource};
+use botlab::run::scenario::{Scenario, WorldSource};
 
 /// The largest single allocation a parser may make on the inputs fed here (all far
 /// below 1 MiB, real files a few MB).
@@ -149,9 +149,9 @@ fn names_place(rest: &str) -> bool {
 }
 
 /// The text of a file, or the error its reader gives for invalid UTF-8 (`file: line N,
-/// byte offset B: ...`, from `botlab::text_file`).
+/// byte offset B: ...`, from `botlab::core::text_file`).
 fn text<'a>(data: &'a [u8], file: &str) -> Result<&'a str, String> {
-    botlab::text_file::utf8(data).map_err(|e| format!("{file}: {e}"))
+    botlab::core::text_file::utf8(data).map_err(|e| format!("{file}: {e}"))
 }
 
 /// Shorthand: an error as text.
@@ -288,7 +288,7 @@ pub const LCM_LOG: Parser = Parser {
 };
 
 /// What the replay does with a decoded message: scans, poses, grids.
-fn use_message(m: Option<Result<CourseMessage, botlab::replay::lcm_codec::DecodeError>>) {
+fn use_message(m: Option<Result<CourseMessage, botlab::lcm::codec::DecodeError>>) {
     match m {
         Some(Ok(CourseMessage::Lidar(l))) => drop(l.to_scan()),
         Some(Ok(

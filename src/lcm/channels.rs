@@ -5,10 +5,10 @@
 //! format"). Channels of other programs (LCM_SELF_TEST, PATH_RECIEVED,
 //! LCM_TUNNEL_INTROSPECT, ...) have no course type and are left to the caller to count.
 
-use crate::replay::lcm_codec::{DecodeError, LcmMessage};
-use crate::replay::lcm_lidar::LidarMsg;
-use crate::replay::lcm_slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
-use crate::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
+use crate::lcm::codec::{DecodeError, LcmMessage};
+use crate::lcm::lidar::LidarMsg;
+use crate::lcm::slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
+use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
 
 /// A decoded message of a known course channel.
 #[derive(Clone, Debug, PartialEq)]

@@ -7,10 +7,10 @@
 //! encoded without their fingerprints, as LCM does.
 
 use crate::mapping::grid::{GridGeometry, OccupancyGrid};
-use crate::replay::lcm_codec::{
+use crate::lcm::codec::{
     DecodeError, Decoder, Encoder, LcmMessage, decode_stamped_list, encode_stamped_list,
 };
-use crate::replay::lcm_types::PoseMsg;
+use crate::lcm::types::PoseMsg;
 
 /// Bytes of one nested `pose_xyt_t` (no fingerprint).
 const POSE_BYTES: usize = 8 + 3 * 4;

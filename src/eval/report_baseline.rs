@@ -16,8 +16,8 @@
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 
-use super::motion_model::RtrMotion;
-use super::scan_points::ScanPoints;
+use crate::localization::motion_model::RtrMotion;
+use crate::sensor::scan_points::ScanPoints;
 use crate::geometry::{Pose2, wrap_angle};
 use crate::mapping::OccupancyGrid;
 

@@ -157,12 +157,12 @@ fn parse_lcm(text: &str) -> Result<(String, Vec<Member>), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::replay::lcm_codec::LcmMessage;
-    use crate::replay::lcm_lidar::LidarMsg;
-    use crate::replay::lcm_slam_types::{
+    use crate::lcm::codec::LcmMessage;
+    use crate::lcm::lidar::LidarMsg;
+    use crate::lcm::slam_types::{
         OccupancyGridMsg, ParticleMsg, ParticlesMsg, RobotPathMsg,
     };
-    use crate::replay::lcm_types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
+    use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
 
     fn assets() -> BTreeMap<String, Vec<Member>> {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/lcmtypes");

@@ -9,19 +9,22 @@
 //! [`Threads`]'s drop, which sets the stop flag and waits for the threads: the board
 //! thread's last write is a zero velocity, the lidar's a STOP with the motor off.
 
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
-use crate::app::{Mode, StackSetup, TickClock, build_app};
+use super::tick_loop::{Clock, StopWhen, run_loop};
+use crate::app::{StackSetup, build_app};
 use crate::control::plugin::{Mission, MissionStatus};
-use crate::exploration::Explorer;
-use crate::exploration::plugin::Exploration;
+use crate::control::task::Task;
+use crate::core::Mode;
+use crate::core::schedule::TICK_PERIOD_S;
 use crate::hardware::board_link::run_board;
 use crate::hardware::config::HardwareConfig;
 use crate::hardware::lidar_link::run_lidar;
@@ -29,9 +32,6 @@ use crate::hardware::plugin::{HardwarePlugin, HardwareStatus};
 use crate::hardware::ports::{LinkContext, LinkCounters, Shared, spawn_link};
 use crate::hardware::recorder::{RecordSummary, Recorder};
 use crate::mapping::OccupancyGrid;
-use crate::run::task_finished;
-use crate::scenario::Task;
-use crate::schedule::{TICK_PERIOD_S, Tick};
 
 /// What the robot does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,6 +131,14 @@ pub fn run_robot(
         .handles
         .push(spawn_link("mbot-board", ctx.clone(), run_board)?);
     threads.handles.push(spawn_link("rplidar", ctx, run_lidar)?);
+    let task = match opts.task {
+        RobotTask::Looper => Some(Task::Looper {
+            laps: cfg.looper.laps,
+            side_m: cfg.looper.side_m,
+        }),
+        RobotTask::Explore => Some(Task::Explore),
+        RobotTask::Localize => None,
+    };
     let setup = StackSetup {
         config: stack,
         start: cfg.start,
@@ -139,54 +147,21 @@ pub fn run_robot(
         start_known: true,
         seed: cfg.seed,
         prior_map: opts.map.clone(),
+        task,
     };
     let mut app = build_app(
-        setup,
+        &setup,
         HardwarePlugin::new(rx, shared.clone()),
         LogLevel::Warn,
     );
-    let waypoints = match opts.task {
-        RobotTask::Looper => Task::Looper {
-            laps: cfg.looper.laps,
-            side_m: cfg.looper.side_m,
-        }
-        .waypoints(&cfg.start),
-        _ => Vec::new(),
+    let stop = StopWhen {
+        max_wall_s: opts.max_duration_s,
+        task_done: opts.task != RobotTask::Localize,
+        flag: Some(&shared.safety.stop),
+        ..Default::default()
     };
-    app.world_mut().insert_resource(Mission::new(waypoints));
-    if opts.task == RobotTask::Explore {
-        app.world_mut()
-            .insert_resource(Exploration(Some(Explorer::new(cfg.start))));
-    }
-    let period = Duration::from_secs_f64(TICK_PERIOD_S);
-    let started = Instant::now();
-    let mut next = started + period;
-    let (mut ticks, mut overruns, mut longest, mut settle) = (0u64, 0u64, 0.0f64, 10u32);
-    loop {
-        if shared.safety.stopping() {
-            break;
-        }
-        if opts
-            .max_duration_s
-            .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
-        {
-            break;
-        }
-        if opts.task != RobotTask::Localize && task_finished(&app) {
-            // A second of zero commands before stopping, as a simulated run settles.
-            if settle == 0 {
-                break;
-            }
-            settle -= 1;
-        }
-        let tick_start = Instant::now();
-        {
-            let mut clock = app.world_mut().resource_mut::<TickClock>();
-            clock.tick += 1;
-            clock.time_s = started.elapsed().as_secs_f64();
-        }
-        app.world_mut().run_schedule(Tick);
-        ticks += 1;
+    let period_ms = TICK_PERIOD_S * 1e3;
+    let report = run_loop(&mut app, Clock::Wall, &stop, |app, t| {
         for (device, up, msg) in app
             .world_mut()
             .resource_mut::<HardwareStatus>()
@@ -198,36 +173,26 @@ pub fn run_robot(
                 false => eprintln!("{device:?} port down: {msg} (robot held still; retrying)"),
             }
         }
-        let took = tick_start.elapsed();
-        longest = longest.max(took.as_secs_f64());
-        if took > period {
-            overruns += 1;
-            if overruns <= 10 || overruns % 100 == 0 {
-                eprintln!(
-                    "tick {ticks} overran: {:.0} ms for a {:.0} ms period ({overruns} so far)",
-                    took.as_secs_f64() * 1e3,
-                    period.as_secs_f64() * 1e3
-                );
-            }
+        if t.took_s > TICK_PERIOD_S && (t.overruns <= 10 || t.overruns % 100 == 0) {
+            eprintln!(
+                "tick {} overran: {:.0} ms for a {period_ms:.0} ms period ({} so far)",
+                t.ticks,
+                t.took_s * 1e3,
+                t.overruns
+            );
         }
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-            next += period;
-        } else {
-            next = now + period;
-        }
-    }
+        ControlFlow::Continue(())
+    });
     drop(threads);
     let record = recorder.finish();
     let report = RobotReport {
-        ticks,
-        overruns,
-        longest_tick_s: longest,
+        ticks: report.ticks,
+        overruns: report.overruns,
+        longest_tick_s: report.longest_tick_s,
         mission_status: app.world().resource::<Mission>().status,
         counters: shared.counters(),
         record,
-        wall_time_s: started.elapsed().as_secs_f64(),
+        wall_time_s: report.wall_time_s,
     };
     Ok((app, report))
 }

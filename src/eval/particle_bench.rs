@@ -14,14 +14,16 @@ use std::time::Instant;
 use anyhow::Result;
 use bevy_ecs::schedule::LogLevel;
 
-use crate::app::{CurrentScan, step};
-use crate::config::{FilterConfig, StackConfig};
+use crate::config::StackConfig;
+use crate::core::PreparedScan;
+use crate::localization::config::FilterConfig;
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
-use crate::localization::report_baseline::{BaselineFilter, Trig};
-use crate::localization::scan_points::ScanPoints;
+use crate::eval::report_baseline::{BaselineFilter, Trig};
+use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::plugin::OccupancyMap;
 use crate::replay::stream::{ScanTiming, SensorStream};
-use crate::run_replay::{ReplayOptions, build_replay_app};
+use crate::run::replay::{ReplayOptions, build_replay_app};
+use crate::run::tick_loop::{Clock, StopWhen, run_loop, step};
 
 /// Scans run before timing, so the map exists.
 const WARM_UP_SCANS: usize = 20;
@@ -132,21 +134,24 @@ fn time_production(
 ) -> (f64, f64) {
     let mut app = bench_app(stream, filter, n);
     let (mut seen, mut times, mut beams) = (0, Vec::new(), 0usize);
-    while seen < WARM_UP_SCANS + scans {
-        let t = Instant::now();
-        step(&mut app);
-        let dt = t.elapsed().as_secs_f64() * 1000.0;
-        if let Some(p) = &app.world().resource::<CurrentScan>().points {
+    let stop = StopWhen {
+        source_finished: true,
+        ..Default::default()
+    };
+    run_loop(&mut app, Clock::Stepped, &stop, |app, t| {
+        if let Some(p) = &app.world().resource::<PreparedScan>().points {
             seen += 1;
             if seen > WARM_UP_SCANS {
-                times.push(dt);
+                times.push(t.took_s * 1000.0);
                 beams += p.len();
             }
         }
-        if app.world().resource::<crate::app::SensorInbox>().finished {
-            break;
+        if seen < WARM_UP_SCANS + scans {
+            std::ops::ControlFlow::Continue(())
+        } else {
+            std::ops::ControlFlow::Break(())
         }
-    }
+    });
     (median(times), beams as f64 / scans.max(1) as f64)
 }
 
@@ -170,7 +175,7 @@ fn time_baseline(
     let at = |t: f64| interpolate_track(&odom, t).unwrap_or_default();
     let start = at(stream.scans[WARM_UP_SCANS].time_s);
     let mut f = BaselineFilter::new(n, start);
-    let mut rng = crate::localization::rng::stream(1, 0, 9, 0);
+    let mut rng = crate::core::rng::stream(1, 0, 9, 0);
     let mut times = Vec::new();
     let mut prev = start;
     for scan in stream.scans.iter().skip(WARM_UP_SCANS).take(scans) {
@@ -242,17 +247,17 @@ pub fn workload(log: &Path) -> Result<(SensorStream, String)> {
         return Ok((stream, format!("real: {}", log.display())));
     }
     let rec = std::env::temp_dir().join(format!("botlab_bench_{}.ron", std::process::id()));
-    let scenario = crate::scenario::Scenario::parse(
-        include_str!("../scenarios/smoke.ron"),
+    let scenario = crate::run::scenario::Scenario::parse(
+        include_str!("../../scenarios/smoke.ron"),
         "scenarios/smoke.ron",
         std::path::PathBuf::from("scenarios"),
     )?;
-    let opts = crate::run::RunOptions {
+    let opts = crate::run::sim::RunOptions {
         out_dir: Some(std::env::temp_dir().join("botlab_bench_out")),
         record: Some(rec.clone()),
         ..Default::default()
     };
-    crate::run::run_scenario(&scenario, &opts)?;
+    crate::run::sim::run_scenario(&scenario, &opts)?;
     let stream = crate::replay::recording::read_recording(&rec)?.to_sensor_stream();
     let _ = std::fs::remove_file(&rec);
     Ok((
@@ -294,7 +299,7 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
     let mut seen = 0;
     while seen < WARM_UP_SCANS {
         step(&mut app);
-        seen += usize::from(app.world().resource::<CurrentScan>().points.is_some());
+        seen += usize::from(app.world().resource::<PreparedScan>().points.is_some());
     }
     let map = app.world().resource::<OccupancyMap>().grid.clone();
     let base = sweep("baseline", if quick { 100 } else { 50 }, cap, 1, |n| {

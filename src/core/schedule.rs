@@ -19,35 +19,48 @@ pub const TICK_PERIOD_S: f64 = 0.1;
 #[derive(ScheduleLabel, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Tick;
 
-/// The stages of a tick, in execution order.
+/// The stages of a tick, in execution order. Each says which plugin's systems run in
+/// it and what they read and write (resources of `core` unless a plugin is named).
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum RobotSystems {
     /// Sources (simulator, replay, hardware) write this tick's scans, odometry and
     /// reference poses into `SensorInbox`. Nothing else runs here.
     Sense,
-    /// Reads the inbox; moves the particles by the odometry since the last scan
-    /// (action model) and prepares the newest scan.
+    /// Scan preparation (`scan`): reads `SensorInbox`; keeps the pose histories and
+    /// writes `PreparedScan` (the newest turn de-skewed, odometry and known pose at it).
+    Prepare,
+    /// Action model (`localization`): reads `PreparedScan`; moves `ParticleSet` by the
+    /// odometry since the previous scan.
     Predict,
-    /// Weighs the particles by the prepared scan against the map (sensor model).
+    /// Sensor model (`localization`): reads `PreparedScan`, `OccupancyMap`; weighs
+    /// `ParticleSet`, updates augmented MCL's averages and `FilterHealth`.
     Weigh,
-    /// Resamples the particles (low variance).
+    /// Low-variance resampling (`localization`), with augmented MCL's injection and
+    /// KLD's particle count: rewrites `ParticleSet`.
     Resample,
-    /// Writes the pose estimate.
+    /// The lost / recovery state machine (`localization`): reads `ParticleSet`,
+    /// `PreparedScan`, `OccupancyMap`; steps Searching / Tracking / Lost, writes
+    /// `FilterHealth`.
+    Confidence,
+    /// Writes `PoseEstimate`: the weighed particle mean (`localization`), or the known
+    /// pose in mapping mode (`mapping`); carried forward to now by odometry.
     Estimate,
-    /// Inserts the scan into the occupancy grid at the estimate (not in localization).
+    /// Inserts `PreparedScan` into `OccupancyMap` at `PoseEstimate` (`mapping`; not in
+    /// localization mode).
     Map,
-    /// Updates the obstacle distance grid from the occupancy grid.
+    /// Brushfire (`planning`): brings `ObstacleDistances` up to date with `OccupancyMap`.
     Distances,
-    /// Plans a path to the current goal over the distance grid.
+    /// A* (`planning`): plans `PathPlan`'s goal over `ObstacleDistances` from
+    /// `PoseEstimate`; the simplified path becomes the `Mission`'s waypoints.
     Plan,
-    /// Chooses the next exploration goal (frontiers) and the exploration state.
+    /// Frontier selection (`exploration`): reads the map, distances, estimate, plan and
+    /// mission; sets the next `PathPlan` goal and the exploration state.
     Explore,
-    /// Turns the path or waypoints and the pose estimate into a velocity command.
+    /// RTR control (`control`): turns the `Mission` and `PoseEstimate` into `CommandOut`.
     Control,
-    /// Sinks (simulator, hardware) take the velocity command.
+    /// Sinks (simulator, hardware) take `CommandOut`.
     Actuate,
-    /// Records the run's outputs (trajectories, metrics); reads everything, writes only
-    /// the run record.
+    /// Records the run (`output`): reads everything, writes only `RunRecord`.
     Record,
 }
 
@@ -65,9 +78,11 @@ pub fn configure_tick(app: &mut App, ambiguity: LogLevel) {
         Tick,
         (
             RobotSystems::Sense,
+            RobotSystems::Prepare,
             RobotSystems::Predict,
             RobotSystems::Weigh,
             RobotSystems::Resample,
+            RobotSystems::Confidence,
             RobotSystems::Estimate,
             RobotSystems::Map,
             RobotSystems::Distances,

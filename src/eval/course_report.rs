@@ -11,7 +11,7 @@
 
 use std::fmt;
 
-use super::astar::NoPathReason;
+use crate::planning::astar::NoPathReason;
 use super::course_suite::PosePair;
 use crate::mapping::map_file::format_cpp_double;
 

@@ -8,7 +8,7 @@
 //! becomes seconds as `utime * 1e-6`. `lidar_t` is in `lcm_lidar`.
 
 use crate::geometry::{Pose2, StampedPose, wrap_angle};
-use crate::replay::lcm_codec::{
+use crate::lcm::codec::{
     DecodeError, Decoder, Encoder, LcmMessage, seconds_to_utime as micros,
     utime_to_seconds as seconds,
 };

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::app::LocalizationState;
+use crate::core::LocalizationState;
 use crate::geometry::{StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, FilterQuality};
 

@@ -8,7 +8,7 @@
 //! angle is `-thetas[i]` (see `sensor`).
 
 use crate::geometry::wrap_angle;
-use crate::replay::lcm_codec::{
+use crate::lcm::codec::{
     DecodeError, Decoder, Encoder, LcmMessage, seconds_to_utime as micros,
     utime_to_seconds as seconds,
 };

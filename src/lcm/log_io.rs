@@ -7,7 +7,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::replay::lcm_log::{
+use crate::lcm::log::{
     DamageKind, HEADER_LEN, LogReader, MAX_CHANNEL_LEN, MAX_DATA_LEN, ReadMode, ReadOutcome,
     SYNC_BYTES,
 };

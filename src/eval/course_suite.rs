@@ -19,10 +19,10 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::astar::{AstarConfig, AstarPlanner};
+use crate::planning::astar::{AstarConfig, AstarPlanner};
 use super::course_report::{MapReport, PairOutcome, SuiteReport};
-use super::obstacle_distance::ObstacleDistanceGrid;
-use super::simplify::simplify;
+use crate::planning::obstacle_distance::ObstacleDistanceGrid;
+use crate::planning::simplify::simplify;
 use crate::mapping::map_file::{MapFileError, read_map};
 use crate::mapping::{Cell, OccupancyGrid};
 
@@ -272,7 +272,7 @@ pub fn run_suite_with(dir: &Path, opts: &SuiteOptions) -> Result<SuiteReport, Su
     for (name, map_file, poses_file) in SUITE {
         let grid = read_map(&dir.join(map_file))?;
         let path = dir.join(poses_file);
-        let text = crate::text_file::read_to_string(&path).map_err(|err| SuiteError::Io {
+        let text = crate::core::text_file::read_to_string(&path).map_err(|err| SuiteError::Io {
             path: path.clone(),
             err,
         })?;

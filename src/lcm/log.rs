@@ -262,7 +262,7 @@ fn word_i64(b: &[u8], at: usize) -> Option<i64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::replay::lcm_log_io::two_event_log as fixture;
+    use crate::lcm::log_io::two_event_log as fixture;
 
     #[test]
     fn reads_back_what_was_written() {

@@ -12,7 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::passability::PassabilityGrid;
+use crate::planning::passability::PassabilityGrid;
 use crate::mapping::Cell;
 
 /// Why a benchmark file could not be read.
@@ -81,7 +81,7 @@ fn error_in(file: &str) -> impl Fn(usize, String) -> MovingAiError + '_ {
 }
 
 fn read_text(path: &Path) -> Result<String, MovingAiError> {
-    crate::text_file::read_to_string(path).map_err(|err| MovingAiError::Io {
+    crate::core::text_file::read_to_string(path).map_err(|err| MovingAiError::Io {
         path: path.to_path_buf(),
         err,
     })

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::config::StackConfig;
-use crate::control::Waypoint;
+use crate::control::task::{MAX_LOOPER_LAPS, Task};
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
 use crate::sim::diff_drive::RobotConfig;
@@ -19,15 +19,16 @@ use crate::sim::faults::FaultsConfig;
 use crate::sim::lidar_sim::LidarConfig;
 use crate::sim::wheel_odometry::OdometryNoiseConfig;
 use crate::sim::world::AsciiWorld;
+use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 
 /// The files of `assets/`, embedded, looked up by file name when not found on disk.
 pub const EMBEDDED_ASSETS: &[(&str, &str)] =
-    &[("hex_arena.map", include_str!("../assets/hex_arena.map"))];
+    &[("hex_arena.map", include_str!("../../assets/hex_arena.map"))];
 
 /// The default scenario (what `botlab run` with no file, and `cargo run`, execute).
 pub const DEFAULT_SCENARIO: (&str, &str) = (
     "scenarios/dungeon_explorer.ron",
-    include_str!("../scenarios/dungeon_explorer.ron"),
+    include_str!("../../scenarios/dungeon_explorer.ron"),
 );
 
 /// Where the true world comes from.
@@ -37,56 +38,6 @@ pub enum WorldSource {
     MapFile(String),
     /// A world drawn in the scenario itself.
     Ascii(AsciiWorld),
-}
-
-/// The most laps a Looper task may ask for (4 waypoints each, made when the run starts).
-pub const MAX_LOOPER_LAPS: u32 = 10_000;
-
-/// What the robot does.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Task {
-    /// Drive through these waypoints in order.
-    Waypoints(Vec<Waypoint>),
-    /// The Looper challenge: `laps` counter-clockwise laps of a square of side `side_m`
-    /// whose first corner is the start pose and first side lies along its heading.
-    Looper {
-        /// Number of laps, 1 to [`MAX_LOOPER_LAPS`].
-        laps: u32,
-        /// Side of the square, m.
-        side_m: f64,
-    },
-    /// The Dungeon Explorer challenge: SLAM and frontier exploration of an unknown
-    /// world, then back to the start pose.
-    Explore,
-}
-
-impl Task {
-    /// The waypoints of the task from `start`.
-    pub fn waypoints(&self, start: &Pose2) -> Vec<Waypoint> {
-        match self {
-            Task::Explore => Vec::new(),
-            Task::Waypoints(w) => w.clone(),
-            Task::Looper { laps, side_m } => {
-                let s = *side_m;
-                let corners = [(s, 0.0), (s, s), (0.0, s), (0.0, 0.0)];
-                let mut out = Vec::new();
-                for _ in 0..*laps {
-                    for &(x, y) in &corners {
-                        let p = start.compose(&Pose2::new(x, y, 0.0));
-                        out.push(Waypoint {
-                            x: p.x,
-                            y: p.y,
-                            theta: None,
-                        });
-                    }
-                }
-                if let Some(last) = out.last_mut() {
-                    last.theta = Some(start.theta);
-                }
-                out
-            }
-        }
-    }
 }
 
 /// A scenario file.
@@ -138,65 +89,9 @@ fn yes() -> bool {
     true
 }
 
-/// A scenario that failed to load, with the file and place.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    /// The file could not be read.
-    #[error("{file}: {source}")]
-    Io {
-        /// The file.
-        file: String,
-        /// What failed.
-        source: std::io::Error,
-    },
-    /// RON syntax, an unknown or missing field, a wrong type.
-    #[error("{file}:{line}:{col}: {message}")]
-    Parse {
-        /// The file.
-        file: String,
-        /// Line (from 1).
-        line: usize,
-        /// Column (from 1).
-        col: usize,
-        /// What was wrong.
-        message: String,
-    },
-    /// A value out of range.
-    #[error("{file}: {field}: {message}")]
-    Invalid {
-        /// The file.
-        file: String,
-        /// The field path.
-        field: String,
-        /// What was wrong.
-        message: String,
-    },
-}
-
-/// Reads a config file's text; the error names the file.
-pub fn read_config_text(path: &Path) -> Result<String, ScenarioError> {
-    crate::text_file::read_to_string(path).map_err(|source| ScenarioError::Io {
-        file: path.display().to_string(),
-        source,
-    })
-}
-
-/// Parses RON text; the error names `file`, the line and the column.
-pub fn parse_ron<T: serde::de::DeserializeOwned>(
-    text: &str,
-    file: &str,
-) -> Result<T, ScenarioError> {
-    ron::from_str(text).map_err(|e| ScenarioError::Parse {
-        file: file.to_string(),
-        line: e.span.start.line,
-        col: e.span.start.col,
-        message: e.code.to_string(),
-    })
-}
-
 impl Scenario {
     /// Reads and checks a scenario file.
-    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
         let file = path.display().to_string();
         let text = read_config_text(path)?;
         let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -204,11 +99,11 @@ impl Scenario {
     }
 
     /// Parses and checks scenario text; `file` names it in errors.
-    pub fn parse(text: &str, file: &str, base_dir: PathBuf) -> Result<Self, ScenarioError> {
+    pub fn parse(text: &str, file: &str, base_dir: PathBuf) -> Result<Self, ConfigError> {
         let mut s: Scenario = parse_ron(text, file)?;
         s.base_dir = base_dir;
         s.validate()
-            .map_err(|(field, message)| ScenarioError::Invalid {
+            .map_err(|(field, message)| ConfigError::Invalid {
                 file: file.to_string(),
                 field,
                 message,
@@ -237,7 +132,7 @@ impl Scenario {
             .map_err(field("odometry_noise"))?;
         self.stack.validate().map_err(field("stack"))?;
         self.faults.validate().map_err(field("faults"))?;
-        if !self.start_known && self.stack.mode != crate::app::Mode::Localization {
+        if !self.start_known && self.stack.mode != crate::core::Mode::Localization {
             return Err((
                 "start_known".into(),
                 "false (a global start) needs stack.mode: Localization".into(),
@@ -272,7 +167,7 @@ impl Scenario {
     /// asset of the same file name.
     pub fn read_asset(&self, rel: &str) -> Result<(String, String), String> {
         let p = self.base_dir.join(rel);
-        match crate::text_file::read_to_string(&p) {
+        match crate::core::text_file::read_to_string(&p) {
             Ok(t) => Ok((p.display().to_string(), t)),
             Err(e) => {
                 let name = Path::new(rel)
@@ -292,7 +187,7 @@ impl Scenario {
     pub fn prior_grid(&self) -> Result<Option<OccupancyGrid>, String> {
         match (&self.prior_map, self.stack.mode) {
             (Some(rel), _) => self.read_map_asset(rel).map(Some),
-            (None, crate::app::Mode::Localization) => self.world_grid().map(Some),
+            (None, crate::core::Mode::Localization) => self.world_grid().map(Some),
             (None, _) => Ok(None),
         }
     }
@@ -408,17 +303,4 @@ mod tests {
         }
     }
 
-    #[test]
-    fn looper_square_follows_the_start_heading() {
-        let start = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
-        let w = Task::Looper {
-            laps: 2,
-            side_m: 1.0,
-        }
-        .waypoints(&start);
-        assert_eq!(w.len(), 8);
-        assert!((w[0].x - 1.0).abs() < 1e-12 && (w[0].y - 3.0).abs() < 1e-12);
-        assert!((w[1].x - 0.0).abs() < 1e-12 && (w[1].y - 3.0).abs() < 1e-12);
-        assert_eq!(w[7].theta, Some(std::f64::consts::FRAC_PI_2));
-    }
 }

@@ -1,0 +1,246 @@
+//! The command line's arguments (clap). `main.rs` parses them and hands them to
+//! [`super::commands`].
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// botlab: mapping, particle-filter SLAM, planning, exploration and control for the MBot.
+#[derive(Parser, Debug)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    /// The subcommand (default: `run` on the embedded scenario).
+    pub command: Option<Command>,
+}
+
+/// Which model set the particle filter uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum Models {
+    /// The scenario's models (the stack's defaults unless it says otherwise).
+    #[default]
+    Scenario,
+    /// The report's models (Table II noise, Algorithm 2 scores).
+    Report,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Runs a scenario in simulation and writes its outputs.
+    Run {
+        /// Scenario file (default: the embedded scenarios/dungeon_explorer.ron).
+        scenario: Option<PathBuf>,
+        /// Output directory (default out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Replaces the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Replaces the particle count.
+        #[arg(long)]
+        particles: Option<usize>,
+        /// Worker threads for the data-parallel stages (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Model set.
+        #[arg(long, value_enum, default_value_t)]
+        models: Models,
+        /// Also write the run's sensor stream to this RON recording (replay it with
+        /// `botlab replay FILE.ron`).
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Do not tell the stack the start pose: global localization (the scenario
+        /// must be in localization mode).
+        #[arg(long)]
+        unknown_start: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Plans a path on a course .map file and prints it, one `x y` per line (metres),
+    /// start first and goal last; exits 2 when there is none, printing why.
+    Plan {
+        /// The map (course .map format).
+        map: PathBuf,
+        /// Start, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        from: (f64, f64),
+        /// Goal, `X,Y` in metres.
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+        to: (f64, f64),
+        /// Robot radius in metres (cells closer to an obstacle are refused).
+        #[arg(long, default_value_t = 0.1)]
+        radius: f64,
+        /// Shortest path only: no cost for passing close to walls.
+        #[arg(long)]
+        no_wall_cost: bool,
+    },
+    /// Replays a recorded log (course LCM, CARMEN, or a RON recording) through the stack
+    /// and scores it against its reference poses.
+    Replay(ReplayArgs),
+    /// Benchmarks: `particles` sweeps the particle count of one SLAM step on the
+    /// drive-square log and prints the most that run at 10 Hz.
+    Bench {
+        /// What to benchmark (`particles`).
+        what: BenchKind,
+        /// The workload log.
+        #[arg(
+            long,
+            default_value = "../shared/data/botlab/logs/drive_square_10mx10m_5cm.log"
+        )]
+        log: PathBuf,
+        /// A short run (under a minute).
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Drives the real MBot: the control board and the RPLidar over serial, the stack at
+    /// 10 Hz on the wall clock, every received message recorded to an LCM log (replay
+    /// it with `botlab replay LOG`). Ctrl-C or SIGTERM stops the robot, then exits.
+    Robot(RobotArgs),
+    /// Scores a TUM trajectory with the Kümmerle et al. relations metric.
+    Relations {
+        /// The trajectory (TUM rows).
+        trajectory: PathBuf,
+        /// The relations file (`t1 t2 dx dy dz droll dpitch dyaw`).
+        relations: PathBuf,
+        /// Seconds added to the trajectory's times to match the relations'.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        time_offset: f64,
+    },
+    /// Runs the course's A* test suite found in DIR (empty, filled, narrow, wide, convex
+    /// with convex_poses_fixed.txt, maze); exits non-zero unless every map passes.
+    AstarTest {
+        /// The folder of the suite's .map and _poses.txt files.
+        dir: PathBuf,
+        /// Times each query this many times (the timings are per call).
+        #[arg(long, default_value_t = 1)]
+        repeats: usize,
+    },
+}
+
+/// Benchmarks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchKind {
+    /// Particles at 10 Hz.
+    Particles,
+}
+
+/// The stack's mode, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// Localize on the map being built, then update it.
+    Slam,
+    /// Localize on `--map`, which is never changed.
+    Localization,
+    /// Build a map from the `--poses` channel.
+    Mapping,
+}
+
+/// `--scan-period`: seconds, or `auto`.
+pub fn parse_scan_period(s: &str) -> Result<f64, String> {
+    if s == "auto" {
+        return Ok(crate::replay::stream::ScanTiming::AUTO);
+    }
+    match s.parse::<f64>() {
+        Ok(p) if p >= 0.0 => Ok(p),
+        _ => Err(format!("`{s}` is not a period in seconds >= 0 nor `auto`")),
+    }
+}
+
+/// Arguments of `botlab replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The log: a course LCM event log, or a RON recording (`.ron`) of `botlab run --record`.
+    pub log: PathBuf,
+    /// Mode.
+    #[arg(long, value_enum, default_value = "slam")]
+    pub mode: ModeArg,
+    /// A course .map to localize on (localization) or to continue (slam).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Channel of known poses for mapping mode.
+    #[arg(long, default_value = "TRUE_POSE")]
+    pub poses: String,
+    /// Particle count.
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// Seed (default: the recording's, or 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (default out/<log name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Seconds added to every scan's stamp (the lidar's clock against the odometry's).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub lidar_offset: f64,
+    /// Seconds added to the reference poses' (TRUE_POSE) stamps before scoring: the
+    /// motion capture's latency against the odometry's clock.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub reference_offset: f64,
+
+    /// CARMEN logs: replace the odometry by the laser poses plus seeded drift (5 % of
+    /// translation, 5 % of rotation, 2 deg per metre), for logs whose poses are corrected.
+    #[arg(long)]
+    pub synthetic_odometry: Option<u64>,
+    /// Spread single-stamp scans over this period, s, the turn ending at its stamp
+    /// (`auto`: the median interval between scans; 0: keep the stamps).
+    #[arg(long, default_value = "0", value_parser = parse_scan_period)]
+    pub scan_period: f64,
+    /// Model set.
+    #[arg(long, value_enum, default_value_t)]
+    pub models: Models,
+    /// The stack's parameters, a RON file of the `stack:` part of a scenario (the mode
+    /// and particle flags still apply over it).
+    #[arg(long)]
+    pub stack: Option<PathBuf>,
+    /// Worker threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The task of `botlab robot`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RobotTaskArg {
+    /// Frontier exploration with SLAM, then back to the start.
+    Explore,
+    /// The config's Looper laps (SLAM; localization on `--map` if given).
+    Looper,
+    /// Localize on `--map` and stay put until stopped.
+    Localize,
+}
+
+/// Arguments of `botlab robot`.
+#[derive(clap::Args, Debug)]
+pub struct RobotArgs {
+    /// The robot config (RON; see assets/robot/mbot_classic.ron).
+    pub config: PathBuf,
+    /// What to do.
+    #[arg(long, value_enum, default_value = "looper")]
+    pub task: RobotTaskArg,
+    /// A course .map to localize on.
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// The LCM log of everything received (default out/robot/robot.log).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Output directory for the trajectories and map (default out/robot).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+/// Parses `X,Y`.
+pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("`{s}`: expected X,Y"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
+    Ok((p(x)?, p(y)?))
+}
+

@@ -1,0 +1,236 @@
+//! Each command: its arguments mapped to a driver's setup or options, the driver run,
+//! the summary printed. Returns the process's exit code.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+
+use super::args::{Models, ModeArg, ReplayArgs, RobotArgs, RobotTaskArg};
+use super::summary::{print_metrics, print_robot};
+use crate::config::{StackConfig, StackOverrides};
+use crate::core::Mode;
+use crate::mapping::map_file::read_map;
+use crate::replay::open::{LogOptions, open_log};
+use crate::replay::stream::ScanTiming;
+use crate::run::replay::{ReplayOptions, replay};
+use crate::run::sim::{RunOptions, run_scenario};
+use crate::run::scenario::Scenario;
+
+/// Sets the worker threads of the data-parallel stages (default: all cores).
+pub fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(n) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+            .context("setting up the thread pool")?;
+    }
+    Ok(())
+}
+
+impl Models {
+    /// True for the report's model set.
+    pub fn report(self) -> bool {
+        self == Models::Report
+    }
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Slam => Mode::Slam,
+            ModeArg::Localization => Mode::Localization,
+            ModeArg::Mapping => Mode::Mapping,
+        }
+    }
+}
+
+/// `botlab run`: a scenario (default: the embedded one) in simulation.
+pub fn run(scenario: Option<PathBuf>, opts: RunOptions, threads: Option<usize>) -> Result<ExitCode> {
+    set_threads(threads)?;
+    let scenario = match scenario {
+        Some(p) => Scenario::load(&p)?,
+        None => Scenario::default_scenario(),
+    };
+    let out = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+    let m = run_scenario(
+        &scenario,
+        &RunOptions {
+            out_dir: Some(out.clone()),
+            ..opts
+        },
+    )?;
+    print_metrics(&m);
+    println!("outputs in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab replay`: a log through the stack.
+pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
+    set_threads(args.threads)?;
+    let log = open_log(
+        &args.log,
+        &LogOptions {
+            poses_channel: args.poses.clone(),
+            timing: ScanTiming {
+                time_offset_s: args.lidar_offset,
+                spread_period_s: args.scan_period,
+            },
+            synthetic_odometry: args.synthetic_odometry,
+            reference_offset_s: args.reference_offset,
+        },
+    )?;
+    for d in &log.stream.damage {
+        eprintln!("warning: {d}");
+    }
+    let base = match &args.stack {
+        Some(p) => StackConfig::load(p)?,
+        None => log.stack.clone().unwrap_or_default(),
+    };
+    let stack = StackOverrides {
+        report_models: args.models.report(),
+        mode: Some(args.mode.into()),
+        particles: args.particles,
+    }
+    .apply(base);
+    stack.validate().map_err(anyhow::Error::msg)?;
+    let map = match &args.map {
+        Some(p) => Some(read_map(p)?),
+        None if args.mode == ModeArg::Localization => {
+            anyhow::bail!("--mode localization needs --map FILE")
+        }
+        None => None,
+    };
+    let stem = args
+        .log
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("replay")
+        .to_string();
+    let out_dir = args.out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let opts = ReplayOptions {
+        stack,
+        map,
+        seed: args.seed.or(log.seed).unwrap_or(1),
+        out_dir: out_dir.clone(),
+        progress: !args.quiet,
+        start: log.start,
+    };
+    let m = replay(&args.log, log.stream, &opts)?;
+    print_metrics(&m);
+    println!("outputs in {}", out_dir.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab robot`: the real MBot until the task is done or a stop signal.
+pub fn robot(args: RobotArgs) -> Result<ExitCode> {
+    use crate::hardware::config::HardwareConfig;
+    use crate::hardware::ports::Shared;
+    use crate::run::robot::{RobotOptions, RobotTask, run_robot};
+    let cfg = HardwareConfig::load(&args.config)?;
+    let out = args.out.unwrap_or_else(|| PathBuf::from("out/robot"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let log = args.log.unwrap_or_else(|| out.join("robot.log"));
+    let map = args.map.as_deref().map(read_map).transpose()?;
+    let shared = Shared::default();
+    // Ctrl-C and SIGTERM only raise the stop flag: the run loop and the serial threads
+    // then stop the robot, close the log, and the program exits normally.
+    let safety = shared.safety.clone();
+    ctrlc::set_handler(move || {
+        if safety.stopping() {
+            // A second signal: the user wants out now (the board still stops its
+            // motors 1 s after the last timesync).
+            eprintln!("second stop signal: exiting at once");
+            std::process::exit(130);
+        }
+        eprintln!("stopping the robot");
+        safety
+            .stop
+            .store(true, std::sync::atomic::Ordering::Release);
+    })
+    .context("installing the Ctrl-C / SIGTERM handler")?;
+    let opts = RobotOptions {
+        task: match args.task {
+            RobotTaskArg::Explore => RobotTask::Explore,
+            RobotTaskArg::Looper => RobotTask::Looper,
+            RobotTaskArg::Localize => RobotTask::Localize,
+        },
+        map,
+        log: log.clone(),
+        max_duration_s: args.duration,
+    };
+    let (app, report) = run_robot(&cfg, &opts, shared)?;
+    crate::output::files::write_outputs(&app, &out)
+        .with_context(|| format!("writing outputs to {}", out.display()))?;
+    print_robot(&report, &log);
+    println!("outputs in {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab relations`: the Kümmerle et al. metric of a TUM trajectory.
+pub fn relations(trajectory: &Path, relations: &Path, time_offset: f64) -> Result<ExitCode> {
+    use crate::eval::relations::{MATCH_TOLERANCE_S, read_relations, score_relations};
+    let track = crate::output::tum::read_tum(trajectory).map_err(anyhow::Error::msg)?;
+    let rel = read_relations(relations)?;
+    let score = score_relations(&rel, &track, time_offset, MATCH_TOLERANCE_S);
+    println!("{}: {score}", trajectory.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab plan`: exit 0 with the path, 2 with the reason there is none.
+pub fn plan(
+    map: &Path,
+    from: (f64, f64),
+    to: (f64, f64),
+    radius: f64,
+    no_wall_cost: bool,
+) -> Result<ExitCode> {
+    use crate::planning::astar::{AstarConfig, plan};
+    use crate::planning::obstacle_distance::ObstacleDistanceGrid;
+    use crate::planning::simplify::simplify;
+    let grid = read_map(map)?;
+    let mut cfg = AstarConfig {
+        robot_radius_m: radius,
+        ..Default::default()
+    };
+    if no_wall_cost {
+        cfg.wall_cost = None;
+    }
+    cfg.validate()
+        .map_err(anyhow::Error::msg)
+        .context("--radius")?;
+    let distances = ObstacleDistanceGrid::new(&grid);
+    match plan(&distances, from, to, &cfg) {
+        Ok(path) => {
+            for (x, y) in simplify(&distances, radius, &path) {
+                println!("{x} {y}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            println!("{e}");
+            Ok(ExitCode::from(2))
+        }
+    }
+}
+
+/// `botlab astar-test`: the course suite, printed like the course's test.
+pub fn astar_test(dir: &Path, repeats: usize) -> Result<ExitCode> {
+    use crate::eval::course_suite::{SuiteOptions, run_suite_with};
+    let report = run_suite_with(
+        dir,
+        &SuiteOptions {
+            repeats: repeats.max(1),
+            ..Default::default()
+        },
+    )?;
+    print!("{report}");
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}

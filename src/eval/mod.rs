@@ -1,0 +1,11 @@
+//! Benchmark and evaluation harnesses, outside the algorithm folders: the course's A*
+//! suite judged as the course judges it, the Moving AI benchmarks, the report's literal
+//! particle filter (the baseline of the particle benchmark), the particle benchmark
+//! itself, and the relations metric of Kümmerle et al. for the Intel lab.
+
+pub mod course_report;
+pub mod course_suite;
+pub mod movingai;
+pub mod particle_bench;
+pub mod relations;
+pub mod report_baseline;

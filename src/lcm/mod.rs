@@ -1,0 +1,13 @@
+//! LCM, as the MBot course speaks it: the message encoding, the course's message types
+//! and channels, and the event-log files. Replay reads logs with it; the hardware
+//! plugin records with it; `botlab replay` writes `slam.log` with it.
+
+pub mod channels;
+pub mod codec;
+#[cfg(test)]
+mod fingerprint;
+pub mod lidar;
+pub mod log;
+pub mod log_io;
+pub mod slam_types;
+pub mod types;

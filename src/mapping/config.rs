@@ -1,0 +1,54 @@
+//! The map's size and resolution, and how scans change it.
+
+use bevy_ecs::prelude::Resource;
+use serde::{Deserialize, Serialize};
+
+use super::grid::{GridGeometry, OccupancyGrid};
+use super::scan_inserter::ScanInsertConfig;
+
+/// Size and resolution of the map the stack builds.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MapConfig {
+    /// Side of the square map, centred on the world origin, m. Default 10.
+    pub size_m: f64,
+    /// Cell size, m. Default 0.05.
+    pub meters_per_cell: f64,
+    /// How scans change the map (hit +3, miss -1, 5 m beams by default).
+    pub insert: ScanInsertConfig,
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        Self {
+            size_m: 10.0,
+            meters_per_cell: 0.05,
+            insert: ScanInsertConfig::default(),
+        }
+    }
+}
+
+impl MapConfig {
+    /// The map a run starts from: the prior map, or an unknown grid of the configured
+    /// size centred on the origin.
+    pub fn initial_grid(&self, prior: Option<&OccupancyGrid>) -> OccupancyGrid {
+        prior.cloned().unwrap_or_else(|| {
+            OccupancyGrid::new(GridGeometry::centered(self.size_m, self.meters_per_cell))
+        })
+    }
+
+    /// Checks all values; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.size_m > 0.0
+            && self.meters_per_cell > 0.0
+            && self.size_m / self.meters_per_cell <= 20000.0)
+        {
+            return Err(
+                "map.size_m and map.meters_per_cell must be > 0, at most 20000 cells a side".into(),
+            );
+        }
+        self.insert
+            .validate()
+            .map_err(|e| format!("map.insert.{e}"))
+    }
+}

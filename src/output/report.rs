@@ -1,0 +1,262 @@
+//! The one figures type of every run, simulated, replayed or on the robot, collected
+//! from the finished app and written to `metrics.json`.
+//!
+//! Pose errors are scored against the run's reference poses (the simulator's truth, a
+//! log's TRUE_POSE, a CARMEN log's corrected poses), each estimate against the
+//! reference interpolated at its time; without a reference they are `null`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use bevy_app::App;
+use serde::Serialize;
+
+use super::coverage::{explored_fraction, reachable_area};
+use super::localization_csv::{LocalizationMetrics, summarize};
+use super::metrics::error_stats;
+use super::record::RunRecord;
+use crate::control::plugin::{Mission, MissionStatus};
+use crate::core::{Mode, PreparedScan};
+use crate::exploration::ExplorationState;
+use crate::exploration::plugin::Exploration;
+use crate::geometry::{Pose2, StampedPose, interpolate_track};
+use crate::localization::plugin::{FilterHealth, ParticleSet};
+use crate::mapping::plugin::OccupancyMap;
+use crate::planning::plugin::PathPlan;
+use crate::sim::faults::FaultStats;
+use crate::sim::plugin::SimState;
+
+/// Where a run's sensor data came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Source {
+    /// The simulator (`botlab run`).
+    Simulator,
+    /// A recorded log (`botlab replay`).
+    Replay,
+    /// The MBot's serial ports (`botlab robot`).
+    Robot,
+}
+
+/// Pose errors against a re-timed reference.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct RetimedScore {
+    /// Mean position error of the estimate, m.
+    pub pose_error_mean_m: f64,
+    /// Largest position error of the estimate, m.
+    pub pose_error_max_m: f64,
+    /// Mean dead-reckoning error, m.
+    pub odometry_error_mean_m: f64,
+    /// Largest dead-reckoning error, m.
+    pub odometry_error_max_m: f64,
+}
+
+/// What a log's reader reported (replay only).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LogFacts {
+    /// Scans of 100 beams or fewer, not used.
+    pub short_scans: usize,
+    /// Events of other channels, by channel.
+    pub skipped_channels: BTreeMap<String, usize>,
+    /// Damaged regions of the log.
+    pub damage: Vec<String>,
+}
+
+/// What the driver knows of a run beyond the app: its name, source, seed and timing.
+#[derive(Clone, Debug)]
+pub struct RunFacts {
+    /// Scenario name, or the log's path.
+    pub name: String,
+    /// Where the sensor data came from.
+    pub source: Source,
+    /// The run's seed.
+    pub seed: u64,
+    /// The stack's mode.
+    pub mode: Mode,
+    /// Where the robot started.
+    pub start: Pose2,
+    /// The robot's radius, m (the reachable area of an exploration is judged with it).
+    pub robot_radius_m: f64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Time the run stands for, s (stepped, or the robot's wall clock).
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run (not of the output writing), s.
+    pub wall_time_s: f64,
+    /// Ticks longer than the period (the robot's wall clock only).
+    pub overruns: Option<u64>,
+    /// The longest tick, ms.
+    pub longest_tick_ms: f64,
+    /// The reference re-stamped at its sensor's even rate (replay of a burst-stamped
+    /// motion capture), to score against as well.
+    pub retimed_reference: Option<Vec<StampedPose>>,
+    /// What the log's reader reported (replay only).
+    pub log: Option<LogFacts>,
+    /// The simulator was given faults (their figures go into the metrics).
+    pub with_faults: bool,
+}
+
+/// The figures of a run, written to `metrics.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Metrics {
+    /// Scenario name, or the log's path.
+    pub name: String,
+    /// Where the sensor data came from.
+    pub source: Source,
+    /// The stack's mode.
+    pub mode: Mode,
+    /// Seed used.
+    pub seed: u64,
+    /// Particle count at the end (0 in mapping mode).
+    pub particles: usize,
+    /// Mean position error of the estimate against the reference, m.
+    pub pose_error_mean_m: Option<f64>,
+    /// Largest position error, m.
+    pub pose_error_max_m: Option<f64>,
+    /// Standard deviation of the position error, m.
+    pub pose_error_std_m: Option<f64>,
+    /// Mean heading error, degrees.
+    pub heading_error_mean_deg: Option<f64>,
+    /// Mean dead-reckoning position error at the same times, m.
+    pub odometry_error_mean_m: Option<f64>,
+    /// Largest dead-reckoning position error, m.
+    pub odometry_error_max_m: Option<f64>,
+    /// The same scores against the reference re-stamped at its sensor's even rate
+    /// (`replay::retime`: the drive-square motion capture arrives in bursts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub retimed_reference: Option<RetimedScore>,
+    /// Ticks run.
+    pub steps: u64,
+    /// Time the run stands for, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time of the run (not of the output writing), s.
+    pub wall_time_s: f64,
+    /// Ticks longer than the period (on the robot's wall clock).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub overruns: Option<u64>,
+    /// The longest tick, ms.
+    pub longest_tick_ms: f64,
+    /// Scans processed.
+    pub scans: u64,
+    /// Scans skipped (several in one tick).
+    pub scans_skipped: u64,
+    /// Collision episodes of the simulated robot (simulator only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collisions: Option<u64>,
+    /// The task's end state.
+    pub mission_status: MissionStatus,
+    /// Waypoints reached of those given.
+    pub waypoints_reached: usize,
+    /// Waypoints given.
+    pub waypoints_total: usize,
+    /// Exploration only: the share of the true world's reachable free area the map
+    /// knows to be free (simulator only).
+    pub explored_fraction: Option<f64>,
+    /// Exploration only: distance from the true final position to the start, m.
+    pub home_error_m: Option<f64>,
+    /// Exploration only: the explorer's final state.
+    pub exploration_state: Option<ExplorationState>,
+    /// Exploration only: frontier targets driven to.
+    pub frontier_targets: Option<u32>,
+    /// Paths planned (first plans and replans).
+    pub plans: u64,
+    /// The filter's confidence: convergence, lost episodes, injection, particle counts.
+    pub localization: LocalizationMetrics,
+    /// What the simulator's faults did (None without faults).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultStats>,
+    /// Scans of 100 beams or fewer, not used (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub short_scans: Option<usize>,
+    /// Events of other channels, by channel (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skipped_channels: Option<BTreeMap<String, usize>>,
+    /// Damaged regions of the log (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damage: Option<Vec<String>>,
+}
+
+/// Interpolates `track` at the times of `at` (skipping times outside it).
+pub fn resample_track(track: &[StampedPose], at: &[StampedPose]) -> Vec<StampedPose> {
+    at.iter()
+        .filter_map(|p| interpolate_track(track, p.t).map(|pose| StampedPose { t: p.t, pose }))
+        .collect()
+}
+
+/// The figures of a finished run.
+pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
+    let w = app.world();
+    let record = w.resource::<RunRecord>();
+    let has_truth = !record.truth.is_empty();
+    let odometry_at_estimates = resample_track(&record.odometry, &record.estimates);
+    let slam = has_truth.then(|| error_stats(&record.estimates, &record.truth));
+    let odom = has_truth.then(|| error_stats(&odometry_at_estimates, &record.truth));
+    let retimed_reference = facts.retimed_reference.as_ref().map(|truth| {
+        let (s, o) = (
+            error_stats(&record.estimates, truth),
+            error_stats(&odometry_at_estimates, truth),
+        );
+        RetimedScore {
+            pose_error_mean_m: s.mean_m,
+            pose_error_max_m: s.max_m,
+            odometry_error_mean_m: o.mean_m,
+            odometry_error_max_m: o.max_m,
+        }
+    });
+    let mission = w.resource::<Mission>();
+    let explorer = w.resource::<Exploration>().0.as_ref();
+    let sim = w.get_resource::<SimState>();
+    let map = &w.resource::<OccupancyMap>().grid;
+    let health = w.get_resource::<FilterHealth>().cloned().unwrap_or_default();
+    let log = facts.log.clone();
+    Metrics {
+        name: facts.name.clone(),
+        source: facts.source,
+        mode: facts.mode,
+        seed: facts.seed,
+        particles: w.get_resource::<ParticleSet>().map_or(0, |p| p.0.len()),
+        pose_error_mean_m: slam.map(|s| s.mean_m),
+        pose_error_max_m: slam.map(|s| s.max_m),
+        pose_error_std_m: slam.map(|s| s.std_m),
+        heading_error_mean_deg: slam.map(|s| s.heading_mean_deg),
+        odometry_error_mean_m: odom.map(|s| s.mean_m),
+        odometry_error_max_m: odom.map(|s| s.max_m),
+        retimed_reference,
+        steps: facts.ticks,
+        sim_time_s: facts.sim_time_s,
+        wall_time_s: facts.wall_time_s,
+        overruns: facts.overruns,
+        longest_tick_ms: facts.longest_tick_ms,
+        scans: record.estimates.len() as u64,
+        scans_skipped: w.resource::<PreparedScan>().skipped_total,
+        collisions: sim.map(|s| s.sim.collision_count()),
+        mission_status: mission.status,
+        waypoints_reached: mission.index.min(mission.waypoints.len()),
+        waypoints_total: mission.waypoints.len(),
+        explored_fraction: explorer.zip(sim).map(|(_, s)| {
+            let world = &s.sim.world().grid;
+            let reach = reachable_area(world, &facts.start, facts.robot_radius_m);
+            explored_fraction(world, &reach, map)
+        }),
+        home_error_m: explorer
+            .and_then(|_| record.truth.last())
+            .map(|p| p.pose.distance(&facts.start)),
+        exploration_state: explorer.map(|e| e.state),
+        frontier_targets: explorer.map(|e| e.targets_chosen),
+        plans: w.resource::<PathPlan>().plans,
+        localization: summarize(&health, &record.quality, &record.estimates, &record.truth),
+        faults: sim
+            .filter(|_| facts.with_faults)
+            .map(|s| s.sim.fault_stats().clone()),
+        short_scans: log.as_ref().map(|l| l.short_scans),
+        skipped_channels: log.as_ref().map(|l| l.skipped_channels.clone()),
+        damage: log.map(|l| l.damage),
+    }
+}
+
+/// Writes `metrics.json` into `dir`.
+pub fn write_metrics(metrics: &Metrics, dir: &Path) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let path = dir.join("metrics.json");
+    std::fs::write(&path, serde_json::to_string_pretty(metrics)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))
+}

@@ -1,0 +1,126 @@
+//! `botlab replay`: a recorded log through the same stack as a simulated run, with the
+//! replay source in place of the simulator, on stepped time until the log is used up;
+//! then the outputs, plus `slam.log` (the estimate in the course's LCM types).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use bevy_app::App;
+use bevy_ecs::schedule::LogLevel;
+
+use super::tick_loop::{Clock, StopWhen, progress_bar, run_loop};
+use crate::app::{StackSetup, build_app};
+use crate::config::StackConfig;
+use crate::core::schedule::TICK_PERIOD_S;
+use crate::geometry::Pose2;
+use crate::output::files::{write_outputs, write_slam_log};
+use crate::output::record::RunRecord;
+use crate::output::report::{LogFacts, Metrics, RunFacts, Source, collect_metrics, write_metrics};
+use crate::replay::plugin::ReplayPlugin;
+use crate::replay::retime::retime_bursts;
+use crate::replay::stream::SensorStream;
+
+/// What to replay and how.
+#[derive(Clone, Debug)]
+pub struct ReplayOptions {
+    /// The stack's parameters (mode, filter, map).
+    pub stack: StackConfig,
+    /// A map to start from (localization: the map; SLAM: continue on it).
+    pub map: Option<crate::mapping::OccupancyGrid>,
+    /// The run's seed.
+    pub seed: u64,
+    /// Output directory.
+    pub out_dir: PathBuf,
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Where the robot starts (default: the first odometry pose).
+    pub start: Option<Pose2>,
+}
+
+/// Samples at each end of the reference from which `retime_bursts` takes its rate (1 s
+/// of a 100 Hz motion capture).
+const RETIME_WINDOW: usize = 100;
+
+/// The setup of a replay: the options' stack from the start pose (default: the first
+/// odometry pose), no task.
+pub fn replay_setup(stream: &SensorStream, opts: &ReplayOptions) -> StackSetup {
+    let start = opts
+        .start
+        .unwrap_or_else(|| stream.odometry.first().map_or(Pose2::default(), |o| o.pose));
+    StackSetup {
+        config: opts.stack.clone(),
+        start,
+        start_known: true,
+        seed: opts.seed,
+        prior_map: opts.map.clone(),
+        task: None,
+    }
+}
+
+/// Builds the replay app: the core plugin set with the replay source.
+pub fn build_replay_app(stream: SensorStream, opts: &ReplayOptions, ambiguity: LogLevel) -> App {
+    let setup = replay_setup(&stream, opts);
+    build_app(&setup, ReplayPlugin::new(stream), ambiguity)
+}
+
+/// The most ticks a replay of `stream` takes: its span, plus a tick per scan (a lidar
+/// faster than 10 Hz runs behind, one scan a tick), plus two.
+pub fn replay_tick_limit(stream: &SensorStream) -> u64 {
+    let span = stream.end_time() - stream.start_time();
+    (span / TICK_PERIOD_S).ceil() as u64 + stream.scans.len() as u64 + 2
+}
+
+/// Replays `stream` and writes the outputs; returns the metrics.
+pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<Metrics> {
+    let facts_log = LogFacts {
+        short_scans: stream.short_scans,
+        skipped_channels: stream.skipped_channels.clone(),
+        damage: stream.damage.clone(),
+    };
+    let max_ticks = replay_tick_limit(&stream);
+    let setup = replay_setup(&stream, opts);
+    let mut app = build_app(&setup, ReplayPlugin::new(stream), LogLevel::Warn);
+    let bar = progress_bar(opts.progress, "replay", max_ticks);
+    let stop = StopWhen {
+        max_ticks: Some(max_ticks),
+        source_finished: true,
+        ..Default::default()
+    };
+    let report = run_loop(&mut app, Clock::Stepped, &stop, |_, t| {
+        if let Some(b) = &bar {
+            b.set_position(t.ticks);
+        }
+        std::ops::ControlFlow::Continue(())
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    write_outputs(&app, &opts.out_dir)
+        .with_context(|| format!("writing outputs to {}", opts.out_dir.display()))?;
+    write_slam_log(&app, &opts.out_dir.join("slam.log"))?;
+    let truth = &app.world().resource::<RunRecord>().truth;
+    let retimed = (!truth.is_empty()).then(|| {
+        let mut t = truth.clone();
+        retime_bursts(&mut t, RETIME_WINDOW);
+        t
+    });
+    let facts = RunFacts {
+        name: log.display().to_string(),
+        source: Source::Replay,
+        seed: opts.seed,
+        mode: opts.stack.mode,
+        start: setup.start,
+        robot_radius_m: opts.stack.planning.robot_radius_m,
+        ticks: report.ticks,
+        sim_time_s: report.ticks as f64 * TICK_PERIOD_S,
+        wall_time_s: report.wall_time_s,
+        overruns: None,
+        longest_tick_ms: report.longest_tick_s * 1e3,
+        retimed_reference: retimed,
+        log: Some(facts_log),
+        with_faults: false,
+    };
+    let m = collect_metrics(&app, &facts);
+    write_metrics(&m, &opts.out_dir)?;
+    Ok(m)
+}
