@@ -11,6 +11,7 @@ use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
 use crate::mapping::map_file::read_map;
+use crate::output::report::{RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
 use crate::run::replay::{ReplayOptions, replay};
@@ -165,6 +166,22 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     let (app, report) = run_robot(&cfg, &opts, shared)?;
     crate::output::files::write_outputs(&app, &out)
         .with_context(|| format!("writing outputs to {}", out.display()))?;
+    let facts = RunFacts {
+        start: cfg.start,
+        robot_radius_m: cfg.stack.planning.robot_radius_m,
+        sim_time_s: report.wall_time_s,
+        wall_time_s: report.wall_time_s,
+        overruns: Some(report.overruns),
+        longest_tick_ms: report.longest_tick_s * 1e3,
+        ..RunFacts::stepped(
+            args.config.display().to_string(),
+            Source::Robot,
+            cfg.seed,
+            *app.world().resource::<Mode>(),
+            report.ticks,
+        )
+    };
+    write_metrics(&collect_metrics(&app, &facts), &out)?;
     print_robot(&report, &log);
     println!("outputs in {}", out.display());
     Ok(ExitCode::SUCCESS)

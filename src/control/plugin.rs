@@ -63,7 +63,7 @@ impl Mission {
 pub struct ControllerConfig(pub RtrConfig);
 
 /// RTR control: drives toward the current waypoint; moves on when the controller is done with it.
-fn follow_waypoints(
+fn rtr_control(
     estimate: Res<PoseEstimate>,
     config: Res<ControllerConfig>,
     mut mission: ResMut<Mission>,
@@ -112,6 +112,6 @@ impl Plugin for ControlPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(Mission::new(self.waypoints.clone()))
             .insert_resource(ControllerConfig(self.config))
-            .add_systems(Tick, follow_waypoints.in_set(RobotSystems::Control));
+            .add_systems(Tick, rtr_control.in_set(RobotSystems::Control));
     }
 }

@@ -4,7 +4,7 @@
 //! A step is everything a tick does with a scan in SLAM mode: action model, likelihood,
 //! resampling, estimate and map update (the production path is the stack itself, timed
 //! tick by tick). The faithful baseline is the report's Algorithm 2, single-threaded
-//! (`localization::report_baseline`). For each count the median step time is kept; a
+//! (`eval::report_baseline`). For each count the median step time is kept; a
 //! least-squares line `t = a + b N` (the report's Table V style) gives the count at
 //! 100 ms. Wall-clock timing is right here: this is a benchmark, not an algorithm.
 
@@ -23,7 +23,7 @@ use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::plugin::OccupancyMap;
 use crate::replay::stream::{ScanTiming, SensorStream};
 use crate::run::replay::{ReplayOptions, build_replay_app};
-use crate::run::tick_loop::{Clock, StopWhen, run_loop, step};
+use crate::run::tick_loop::{Clock, StopWhen, run_loop};
 
 /// Scans run before timing, so the map exists.
 const WARM_UP_SCANS: usize = 20;
@@ -297,10 +297,18 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         FilterConfig::default().particles,
     );
     let mut seen = 0;
-    while seen < WARM_UP_SCANS {
-        step(&mut app);
+    let stop = StopWhen {
+        source_finished: true,
+        ..Default::default()
+    };
+    run_loop(&mut app, Clock::Stepped, &stop, |app, _| {
         seen += usize::from(app.world().resource::<PreparedScan>().points.is_some());
-    }
+        if seen < WARM_UP_SCANS {
+            std::ops::ControlFlow::Continue(())
+        } else {
+            std::ops::ControlFlow::Break(())
+        }
+    });
     let map = app.world().resource::<OccupancyMap>().grid.clone();
     let base = sweep("baseline", if quick { 100 } else { 50 }, cap, 1, |n| {
         (

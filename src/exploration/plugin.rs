@@ -31,7 +31,7 @@ pub struct ExplorerConfig(pub ExplorationConfig);
 
 /// One explorer decision per tick.
 #[allow(clippy::too_many_arguments)]
-fn explore(
+fn select_frontier(
     clock: Res<TickClock>,
     estimate: Res<PoseEstimate>,
     map: Res<OccupancyMap>,
@@ -87,6 +87,6 @@ impl Plugin for ExplorationPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(Exploration(self.explore_from.map(Explorer::new)))
             .insert_resource(ExplorerConfig(self.config))
-            .add_systems(Tick, explore.in_set(RobotSystems::Explore));
+            .add_systems(Tick, select_frontier.in_set(RobotSystems::Explore));
     }
 }

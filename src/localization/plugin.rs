@@ -74,7 +74,7 @@ pub struct FilterState {
 pub struct FilterConfidence(pub Confidence);
 
 /// Moves the particles by the odometry since the previous scan (action model).
-fn predict_particles(
+fn action_model(
     scan: Res<PreparedScan>,
     clock: Res<TickClock>,
     seed: Res<RunSeed>,
@@ -103,7 +103,7 @@ fn predict_particles(
 
 /// Weighs the particles by the prepared scan against the map (sensor model), and
 /// updates augmented MCL's likelihood averages.
-fn weigh_particles(
+fn likelihood(
     scan: Res<PreparedScan>,
     config: Res<FilterConfig>,
     map: Res<OccupancyMap>,
@@ -146,7 +146,7 @@ fn weigh_particles(
 /// Resamples when the policy asks for it, when augmented MCL injects, or when the
 /// particle count must change (after a global start, or by KLD sampling).
 #[allow(clippy::too_many_arguments)]
-fn resample_particles(
+fn resample(
     scan: Res<PreparedScan>,
     config: Res<FilterConfig>,
     mode: Res<Mode>,
@@ -348,9 +348,9 @@ impl Plugin for LocalizationPlugin {
             .add_systems(
                 Tick,
                 (
-                    predict_particles.in_set(RobotSystems::Predict),
-                    weigh_particles.in_set(RobotSystems::Weigh),
-                    resample_particles.in_set(RobotSystems::Resample),
+                    action_model.in_set(RobotSystems::Predict),
+                    likelihood.in_set(RobotSystems::Weigh),
+                    resample.in_set(RobotSystems::Resample),
                     judge_confidence.in_set(RobotSystems::Confidence),
                     estimate_pose.in_set(RobotSystems::Estimate),
                 ),

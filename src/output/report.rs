@@ -95,6 +95,29 @@ pub struct RunFacts {
     pub with_faults: bool,
 }
 
+impl RunFacts {
+    /// The facts of a run on stepped time named `name`, from its loop's figures; no
+    /// re-timed reference, no log facts, no faults (set those fields after).
+    pub fn stepped(name: String, source: Source, seed: u64, mode: Mode, ticks: u64) -> Self {
+        Self {
+            name,
+            source,
+            seed,
+            mode,
+            start: Pose2::default(),
+            robot_radius_m: 0.0,
+            ticks,
+            sim_time_s: ticks as f64 * crate::core::schedule::TICK_PERIOD_S,
+            wall_time_s: 0.0,
+            overruns: None,
+            longest_tick_ms: 0.0,
+            retimed_reference: None,
+            log: None,
+            with_faults: false,
+        }
+    }
+}
+
 /// The figures of a run, written to `metrics.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct Metrics {

@@ -80,7 +80,7 @@ impl PathPlan {
 
 /// Brushfire: brings the obstacle distance grid up to date with the map (recomputing
 /// only when some cell changed between obstacle and free).
-fn update_distances(
+fn brushfire(
     map: Res<OccupancyMap>,
     plan: Res<PathPlan>,
     mut distances: ResMut<ObstacleDistances>,
@@ -95,7 +95,7 @@ fn update_distances(
 }
 
 /// A*: plans to the goal when it is new, or when the map changed under the path ahead.
-fn plan_path(
+fn plan_astar(
     estimate: Res<PoseEstimate>,
     distances: Res<ObstacleDistances>,
     config: Res<PlannerConfig>,
@@ -184,7 +184,7 @@ impl Plugin for PlanningPlugin {
         })
         .insert_resource(PlannerConfig(self.config))
         .init_resource::<PathPlan>()
-        .add_systems(Tick, update_distances.in_set(RobotSystems::Distances))
-        .add_systems(Tick, plan_path.in_set(RobotSystems::Plan));
+        .add_systems(Tick, brushfire.in_set(RobotSystems::Distances))
+        .add_systems(Tick, plan_astar.in_set(RobotSystems::Plan));
     }
 }

@@ -105,20 +105,19 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
         t
     });
     let facts = RunFacts {
-        name: log.display().to_string(),
-        source: Source::Replay,
-        seed: opts.seed,
-        mode: opts.stack.mode,
         start: setup.start,
         robot_radius_m: opts.stack.planning.robot_radius_m,
-        ticks: report.ticks,
-        sim_time_s: report.ticks as f64 * TICK_PERIOD_S,
         wall_time_s: report.wall_time_s,
-        overruns: None,
         longest_tick_ms: report.longest_tick_s * 1e3,
         retimed_reference: retimed,
         log: Some(facts_log),
-        with_faults: false,
+        ..RunFacts::stepped(
+            log.display().to_string(),
+            Source::Replay,
+            opts.seed,
+            opts.stack.mode,
+            report.ticks,
+        )
     };
     let m = collect_metrics(&app, &facts);
     write_metrics(&m, &opts.out_dir)?;

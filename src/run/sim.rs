@@ -125,20 +125,18 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
     let seed = opts.seed.unwrap_or(scenario.seed);
     let config = effective_stack(scenario, opts);
     let facts = RunFacts {
-        name: scenario.name.clone(),
-        source: Source::Simulator,
-        seed,
-        mode: config.mode,
         start: scenario.start,
         robot_radius_m: scenario.robot.robot_radius_m,
-        ticks: report.ticks,
-        sim_time_s: report.ticks as f64 * TICK_PERIOD_S,
         wall_time_s: report.wall_time_s,
-        overruns: None,
         longest_tick_ms: report.longest_tick_s * 1e3,
-        retimed_reference: None,
-        log: None,
         with_faults: !scenario.faults.is_empty(),
+        ..RunFacts::stepped(
+            scenario.name.clone(),
+            Source::Simulator,
+            seed,
+            config.mode,
+            report.ticks,
+        )
     };
     let metrics = collect_metrics(&app, &facts);
     if let Some(path) = &opts.record {
