@@ -9,6 +9,8 @@ pub mod control;
 pub mod core;
 pub mod eval;
 pub mod exploration;
+#[cfg(test)]
+pub(crate) mod fixtures;
 pub mod geometry;
 pub mod hardware;
 pub mod lcm;

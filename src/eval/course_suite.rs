@@ -19,12 +19,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::planning::astar::{AstarConfig, AstarPlanner};
 use super::course_report::{MapReport, PairOutcome, SuiteReport};
-use crate::planning::obstacle_distance::ObstacleDistanceGrid;
-use crate::planning::simplify::simplify;
 use crate::mapping::map_file::{MapFileError, read_map};
 use crate::mapping::{Cell, OccupancyGrid};
+use crate::planning::astar::{AstarConfig, AstarPlanner};
+use crate::planning::obstacle_distance::ObstacleDistanceGrid;
+use crate::planning::simplify::simplify;
 
 /// The course's robot radius for judging, metres.
 pub const JUDGE_RADIUS_M: f64 = 0.1;
@@ -285,7 +285,7 @@ pub fn run_suite_with(dir: &Path, opts: &SuiteOptions) -> Result<SuiteReport, Su
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::GridGeometry;
+    use crate::fixtures::{geometry, grid_from_rows, room_rows};
     use crate::planning::astar::NoPathReason;
 
     #[test]
@@ -341,13 +341,7 @@ mod tests {
 
     #[test]
     fn judge_counts_an_obstacle_at_exactly_the_radius() {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 9,
-            height: 9,
-            meters_per_cell: 0.05,
-        };
+        let g = geometry(9, 9, 0.05, (0.0, 0.0));
         let mut grid = OccupancyGrid::new(g);
         grid.cells.fill(-10);
         grid.set(Cell::new(6, 4), 5);
@@ -364,19 +358,7 @@ mod tests {
     #[test]
     fn run_map_judges_found_and_not_found() {
         // A free 40x20 room with an occupied border.
-        let g = GridGeometry {
-            origin_x: -1.0,
-            origin_y: -0.5,
-            width: 40,
-            height: 20,
-            meters_per_cell: 0.05,
-        };
-        let mut grid = OccupancyGrid::new(g);
-        for i in 0..g.len() {
-            let c = g.cell_at(i);
-            let edge = c.x == 0 || c.y == 0 || c.x == 39 || c.y == 19;
-            grid.cells[i] = if edge { 100 } else { -100 };
-        }
+        let grid = grid_from_rows(&room_rows(40, 20, |_, _| '.'), (-1.0, -0.5));
         let pairs = [
             PosePair {
                 start: (-0.7, 0.0),

@@ -16,10 +16,10 @@
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::localization::motion_model::RtrMotion;
-use crate::sensor::scan_points::ScanPoints;
 use crate::geometry::{Pose2, wrap_angle};
+use crate::localization::motion_model::RtrMotion;
 use crate::mapping::OccupancyGrid;
+use crate::sensor::scan_points::ScanPoints;
 
 /// Ray-march step of Algorithm 2, m.
 pub const STEP_M: f64 = 0.025;
@@ -167,24 +167,16 @@ impl BaselineFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::{Cell, GridGeometry};
+    use crate::fixtures::{draw, grid_from_rows, seeded};
     use crate::sensor::{Beam, Scan};
-    use rand::SeedableRng;
 
     #[test]
     fn a_still_robot_stays_put_and_rays_stop_at_walls() {
         // A wall 1 m ahead; one beam measuring it.
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 40,
-            height: 10,
-            meters_per_cell: 0.05,
-        };
-        let mut map = OccupancyGrid::new(g);
-        for y in 0..10 {
-            map.set(Cell::new(30, y), 100);
-        }
+        let map = grid_from_rows(
+            &draw(40, 10, |x, _| if x == 30 { '#' } else { '?' }),
+            (0.0, 0.0),
+        );
         let start = Pose2::new(0.5, 0.25, 0.0);
         let scan = Scan {
             time_s: 0.0,
@@ -196,7 +188,7 @@ mod tests {
         };
         let pts = ScanPoints::new(&scan, 0.15, 5.0, 1, |_| Pose2::default());
         let mut f = BaselineFilter::new(10, start);
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut rng = seeded(1);
         for trig in [Trig::PerStep, Trig::Hoisted] {
             let (est, steps) = f.step(trig, &start, &start, &pts, &map, 5.0, &mut rng);
             assert!(est.distance(&start) < 1e-12);

@@ -250,33 +250,13 @@ impl Explorer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::{Cell, GridGeometry};
+    use crate::fixtures::{grid_from_rows, room_rows};
 
     /// A 2 m x 1 m room at 0.05 m: walls on the border, the left half known free, the
     /// right half unknown (so a frontier runs down the middle).
     fn half_known_room() -> OccupancyGrid {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 40,
-            height: 20,
-            meters_per_cell: 0.05,
-        };
-        let mut m = OccupancyGrid::new(g);
-        for y in 0..20 {
-            for x in 0..40 {
-                let wall = x == 0 || y == 0 || x == 39 || y == 19;
-                let v = if wall {
-                    100
-                } else if x < 20 {
-                    -100
-                } else {
-                    0
-                };
-                m.set(Cell::new(x, y), v);
-            }
-        }
-        m
+        let rows = room_rows(40, 20, |x, _| if x < 20 { '.' } else { '?' });
+        grid_from_rows(&rows, (0.0, 0.0))
     }
 
     fn progress(t: f64, arrived: bool, failed: bool) -> Progress {

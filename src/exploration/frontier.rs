@@ -234,7 +234,7 @@ pub fn choose_target(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::test_grids::grid_from_rows;
+    use crate::fixtures::grid_from_rows;
 
     fn grid(rows: &[&str]) -> OccupancyGrid {
         grid_from_rows(rows, (0.0, 0.0))

@@ -128,27 +128,21 @@ impl FreeSpace {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{drawn_grid, seeded};
     use crate::mapping::Cell;
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
 
     /// 10 x 6 cells of 0.1 m: a wall ring, free inside except an unknown cell at (2, 2).
     fn map() -> OccupancyGrid {
-        let mut m = OccupancyGrid::new(GridGeometry {
-            origin_x: -0.5,
-            origin_y: 0.0,
-            width: 10,
-            height: 6,
-            meters_per_cell: 0.1,
-        });
-        for y in 0..6 {
-            for x in 0..10 {
-                let wall = x == 0 || y == 0 || x == 9 || y == 5;
-                m.set(Cell::new(x, y), if wall { 100 } else { -100 });
-            }
-        }
-        m.set(Cell::new(2, 2), 0);
-        m
+        #[rustfmt::skip]
+        let rows = [
+            "##########",
+            "#........#",
+            "#........#",
+            "#.?......#",
+            "#........#",
+            "##########",
+        ];
+        drawn_grid(&rows, 0.1, (-0.5, 0.0))
     }
 
     #[test]
@@ -158,7 +152,7 @@ mod tests {
         // less the unknown one.
         let fs = FreeSpace::new(&m, 0.15);
         assert_eq!(fs.len(), 11);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(4);
+        let mut rng = seeded(4);
         let p = fs.particles(5000, &mut rng);
         assert_eq!(p.len(), 5000);
         let mut hits = vec![0usize; m.cells.len()];
@@ -189,17 +183,14 @@ mod tests {
     #[test]
     fn same_seed_same_particles_and_an_all_wall_map_gives_none() {
         let fs = FreeSpace::new(&map(), 0.0);
-        let draw = |seed| fs.particles(50, &mut Xoshiro256PlusPlus::seed_from_u64(seed));
+        let draw = |seed| fs.particles(50, &mut seeded(seed));
         assert_eq!(draw(1), draw(1));
         assert_ne!(draw(1), draw(2));
         let mut walls = map();
         walls.cells.iter_mut().for_each(|c| *c = 100);
         let none = FreeSpace::new(&walls, 0.0);
         assert!(none.is_empty());
-        assert!(
-            none.particles(10, &mut Xoshiro256PlusPlus::seed_from_u64(1))
-                .is_empty()
-        );
+        assert!(none.particles(10, &mut seeded(1)).is_empty());
     }
 
     #[test]
@@ -207,7 +198,7 @@ mod tests {
         let fs = FreeSpace::new(&map(), 0.15);
         let mut p = Particles::at_pose(4000, Pose2::new(9.0, 9.0, 0.0));
         let mut mask = Vec::new();
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut rng = seeded(5);
         let n = fs.inject(&mut p, 0.25, &mut rng, &mut mask);
         assert!((900..1100).contains(&n), "{n}");
         assert_eq!(mask.iter().filter(|&&m| m).count(), n);

@@ -192,13 +192,7 @@ pub fn predict(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn stats(v: &[f64]) -> (f64, f64) {
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let var = v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0);
-        (mean, var.sqrt())
-    }
+    use crate::fixtures::mean_std as stats;
 
     #[test]
     fn rtr_decomposition() {

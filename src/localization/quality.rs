@@ -17,8 +17,8 @@ use serde::Serialize;
 use super::particles::Particles;
 use crate::core::LocalizationState;
 use crate::geometry::Pose2;
-use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::GridGeometry;
+use crate::sensor::scan_points::ScanPoints;
 
 /// The filter's figures at one weighed scan (a row of `localization.csv`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -116,8 +116,8 @@ pub fn scan_fit(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{draw, grid_from_rows};
     use crate::mapping::distance_grid::distance_transform;
-    use crate::mapping::{Cell, OccupancyGrid};
 
     #[test]
     fn per_beam_likelihood_is_the_kth_root_of_the_weighted_mean() {
@@ -148,17 +148,11 @@ mod tests {
     #[test]
     fn fit_counts_endpoints_near_walls() {
         // A wall along x = 1 (cells x = 20 of 0.05 m); beams from the origin.
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: -1.0,
-            width: 40,
-            height: 40,
-            meters_per_cell: 0.05,
-        };
-        let mut m = OccupancyGrid::new(g);
-        for y in 0..40 {
-            m.set(Cell::new(20, y), 100);
-        }
+        let m = grid_from_rows(
+            &draw(40, 40, |x, _| if x == 20 { '#' } else { '?' }),
+            (0.0, -1.0),
+        );
+        let g = m.geometry;
         let d = distance_transform(&g, |i| m.cells[i] > 0);
         let scan = ScanPoints {
             origin_x: vec![0.0; 4],

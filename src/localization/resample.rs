@@ -99,13 +99,12 @@ pub fn resample_to(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
-    use rand_xoshiro::Xoshiro256PlusPlus;
+    use crate::fixtures::seeded;
 
     #[test]
     fn counts_are_proportional_to_weights() {
         let w = [0.5, 0.25, 0.125, 0.125, 0.0];
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+        let mut rng = seeded(9);
         let mut idx = Vec::new();
         for _ in 0..50 {
             low_variance_indices(&w, 1000, &mut rng, &mut idx);
@@ -125,7 +124,7 @@ mod tests {
         let mut p = Particles::at_pose(4, Default::default());
         p.x = vec![0.0, 1.0, 2.0, 3.0];
         p.weight = vec![0.0, 0.0, 1.0, 0.0];
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut rng = seeded(1);
         resample(&mut p, &mut rng, &mut Vec::new(), &mut Particles::default());
         assert_eq!(p.x, vec![2.0; 4]);
         assert_eq!(p.weight, vec![0.25; 4]);

@@ -22,10 +22,10 @@ use serde::{Deserialize, Serialize};
 
 use super::particles::Particles;
 use crate::core::rng::CHUNK;
-use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::distance_grid::distance_transform;
 use crate::mapping::ray_march::RayMarcher;
 use crate::mapping::{GridGeometry, OccupancyGrid};
+use crate::sensor::scan_points::ScanPoints;
 
 /// Parameters of the likelihood-field model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -391,36 +391,16 @@ pub fn apply_log_likelihoods(particles: &mut Particles, log_l: &[f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{grid_from_rows, room_rows};
     use crate::geometry::Pose2;
-    use crate::mapping::Cell;
     use crate::mapping::raycast::cast_ray;
     use crate::sensor::{Beam, Scan};
 
     /// A 3 m x 3 m room at 0.05 m with walls on its border ring.
     fn room() -> OccupancyGrid {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 60,
-            height: 60,
-            meters_per_cell: 0.05,
-        };
-        let mut m = OccupancyGrid::new(g);
-        for i in 0..60 {
-            for c in [
-                Cell::new(i, 0),
-                Cell::new(i, 59),
-                Cell::new(0, i),
-                Cell::new(59, i),
-            ] {
-                m.set(c, 100);
-            }
-            // An inner wall stub so the room is not symmetric.
-            if i < 20 {
-                m.set(Cell::new(30, i), 100);
-            }
-        }
-        m
+        // Unknown inside, and an inner wall stub so the room is not symmetric.
+        let rows = room_rows(60, 60, |x, y| if x == 30 && y < 20 { '#' } else { '?' });
+        grid_from_rows(&rows, (0.0, 0.0))
     }
 
     /// An exact scan of the room from `pose` (ray cast), 180 beams.

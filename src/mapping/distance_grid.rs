@@ -120,15 +120,10 @@ pub fn distance_transform(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::geometry;
 
     fn geom(w: usize, h: usize, res: f64) -> GridGeometry {
-        GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: w,
-            height: h,
-            meters_per_cell: res,
-        }
+        geometry(w, h, res, (0.0, 0.0))
     }
 
     /// Brute force: the minimum over all obstacles.

@@ -169,15 +169,10 @@ impl OccupancyGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::geometry;
 
     fn geom() -> GridGeometry {
-        GridGeometry {
-            origin_x: -5.0,
-            origin_y: -5.0,
-            width: 200,
-            height: 200,
-            meters_per_cell: 0.05,
-        }
+        geometry(200, 200, 0.05, (-5.0, -5.0))
     }
 
     #[test]

@@ -242,17 +242,12 @@ impl Ray {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{geometry, seeded};
     use crate::mapping::raycast::cast_ray;
-    use rand::{RngExt, SeedableRng};
+    use rand::RngExt;
 
     fn geom(w: usize, h: usize) -> GridGeometry {
-        GridGeometry {
-            origin_x: -1.0,
-            origin_y: 0.5,
-            width: w,
-            height: h,
-            meters_per_cell: 0.05,
-        }
+        geometry(w, h, 0.05, (-1.0, 0.5))
     }
 
     #[test]
@@ -277,7 +272,7 @@ mod tests {
     fn agrees_with_the_cell_walk_on_random_maps() {
         // Random blobs of blocking cells; random rays from everywhere, also from inside
         // obstacles and along axes (the two casts in metres and cells).
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut rng = seeded(7);
         let g = geom(120, 90);
         let res = g.meters_per_cell;
         for _ in 0..5 {

@@ -79,15 +79,10 @@ pub fn cast_ray(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::geometry;
 
     fn geom() -> GridGeometry {
-        GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 20,
-            height: 20,
-            meters_per_cell: 0.1,
-        }
+        geometry(20, 20, 0.1, (0.0, 0.0))
     }
 
     #[test]

@@ -164,16 +164,17 @@ impl OncePerScanInserter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::grid::{Cell, GridGeometry};
+    use std::collections::HashSet;
 
+    use crate::fixtures::geometry;
+    use crate::mapping::bresenham::line_cells;
+    use crate::mapping::grid::{Cell, GridGeometry};
+    use crate::mapping::log_odds::{LOG_ODDS_MAX, LOG_ODDS_MIN};
+    use crate::sensor::scan_points::ScanPoints;
+
+    /// 10 x 5 cells of 0.1 m, all unknown.
     fn grid() -> OccupancyGrid {
-        OccupancyGrid::new(GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 10,
-            height: 5,
-            meters_per_cell: 0.1,
-        })
+        OccupancyGrid::new(geometry(10, 5, 0.1, (0.0, 0.0)))
     }
 
     fn beam(r: f32, a: f32) -> Beam {
@@ -253,5 +254,272 @@ mod tests {
         // A beam running off the grid changes only on-grid cells and does not panic.
         insert_beam(&mut g, &p, &beam(4.0, 0.0), &ScanInsertConfig::default());
         assert_eq!(g.get(Cell::new(0, 4)), Some(-1));
+    }
+
+    /// A ray as the inserter takes it: from, to (world, m), and whether it hit.
+    type Ray = ((f64, f64), (f64, f64), bool);
+
+    /// The rays the mapping plugin inserts for `beams` with the robot at the world
+    /// origin: the scan preparation's (beams at or under the minimum range dropped,
+    /// the rest cut at the maximum range, a cut beam no hit), each beam seen from
+    /// `sensor(dt_s)`.
+    fn rays_of(
+        beams: &[Beam],
+        cfg: &ScanInsertConfig,
+        sensor: impl FnMut(f64) -> Pose2,
+    ) -> Vec<Ray> {
+        let scan = Scan {
+            time_s: 0.0,
+            beams: beams.to_vec(),
+        };
+        let p = ScanPoints::new(&scan, cfg.min_range_m, cfg.max_range_m, 1, sensor);
+        (0..p.len())
+            .map(|i| {
+                (
+                    (p.origin_x[i], p.origin_y[i]),
+                    (p.end_x[i], p.end_y[i]),
+                    p.hit[i],
+                )
+            })
+            .collect()
+    }
+
+    /// Rays of `beams`, all seen from `sensor`.
+    fn rays_from(sensor: Pose2, beams: &[Beam], cfg: &ScanInsertConfig) -> Vec<Ray> {
+        rays_of(beams, cfg, |_| sensor)
+    }
+
+    /// The cells of a ray's Bresenham line, its end cell last.
+    fn ray_cells(g: &GridGeometry, ray: &Ray) -> Vec<Cell> {
+        let ((fx, fy), (tx, ty), _) = *ray;
+        line_cells(g.cell_of(fx, fy), g.cell_of(tx, ty))
+    }
+
+    fn c(x: i32, y: i32) -> Cell {
+        Cell::new(x, y)
+    }
+
+    #[test]
+    fn once_per_scan_hit_ray_adds_hit_at_its_end_and_misses_on_the_line_before() {
+        // Arrange: one beam from the centre of (1, 1) to the centre of (8, 4): a line
+        // with straight and diagonal steps. Hit and miss unlike the defaults.
+        let mut g = grid();
+        let cfg = ScanInsertConfig {
+            hit_log_odds: 5,
+            miss_log_odds: 2,
+            ..Default::default()
+        };
+        let (dx, dy) = (0.7f64, 0.3f64);
+        let b = beam(dx.hypot(dy) as f32, dy.atan2(dx) as f32);
+        let rays = rays_from(Pose2::new(0.15, 0.15, 0.0), &[b], &cfg);
+        let line = ray_cells(&g.geometry, &rays[0]);
+        assert_eq!(
+            (line[0], *line.last().unwrap(), line.len()),
+            (c(1, 1), c(8, 4), 8)
+        );
+        // Act.
+        OncePerScanInserter::default().insert(&mut g, rays.iter().copied(), &cfg);
+        // Assert: -2 on each cell before the end, +5 on the end, nothing else.
+        let mut want = grid();
+        for &cell in &line[..line.len() - 1] {
+            want.set(cell, -2);
+        }
+        want.set(c(8, 4), 5);
+        assert_eq!(g, want);
+    }
+
+    #[test]
+    fn once_per_scan_beam_past_max_range_is_cut_and_only_misses() {
+        let mut g = grid();
+        let cfg = ScanInsertConfig {
+            max_range_m: 0.5,
+            ..Default::default()
+        };
+        // Along +x from the centres of (0, 0), (0, 2) and (0, 4): 3 m (cut at 0.5 m),
+        // exactly the maximum range (also cut) and just under it (a hit).
+        let rays: Vec<Ray> = [(0.05, 3.0), (0.25, 0.5), (0.45, 0.49)]
+            .into_iter()
+            .flat_map(|(y, r)| rays_from(Pose2::new(0.05, y, 0.0), &[beam(r, 0.0)], &cfg))
+            .collect();
+        assert_eq!(
+            rays.iter().map(|r| r.2).collect::<Vec<_>>(),
+            [false, false, true]
+        );
+        OncePerScanInserter::default().insert(&mut g, rays.into_iter(), &cfg);
+        for y in [0, 2, 4] {
+            for x in 0..5 {
+                assert_eq!(g.get(c(x, y)), Some(-1), "({x}, {y})");
+            }
+        }
+        // The cut beams' end cells (5, 0) and (5, 2) are untouched, and nothing past them.
+        assert_eq!(g.get(c(5, 0)), Some(0));
+        assert_eq!(g.get(c(5, 2)), Some(0));
+        assert_eq!(g.get(c(5, 4)), Some(3));
+        assert_eq!(
+            g.cells.iter().filter(|&&v| v > 0).count(),
+            1,
+            "a cut beam marked a hit"
+        );
+        assert_eq!(g.cells.iter().filter(|&&v| v != 0).count(), 16);
+    }
+
+    #[test]
+    fn once_per_scan_changes_each_cell_at_most_once_and_hits_win() {
+        // Three beams along +x from the centre of (0, 2): two end in (5, 2) (0.5 m and
+        // 0.52 m), one passes through it and ends in (7, 2) (0.72 m).
+        let cfg = ScanInsertConfig::default();
+        let rays = rays_from(
+            Pose2::new(0.05, 0.25, 0.0),
+            &[beam(0.5, 0.0), beam(0.72, 0.0), beam(0.52, 0.0)],
+            &cfg,
+        );
+        let row = |g: &OccupancyGrid| (0..10).map(|x| g.get(c(x, 2)).unwrap()).collect::<Vec<_>>();
+        let mut g = grid();
+        let mut inserter = OncePerScanInserter::default();
+        inserter.insert(&mut g, rays.iter().copied(), &cfg);
+        // Cells 0..5 are passed three times but lose 1 once; (5, 2), hit twice and passed
+        // once, gains 3 once; (6, 2) loses 1; (7, 2) gains 3.
+        assert_eq!(row(&g), [-1, -1, -1, -1, -1, 3, -1, 3, 0, 0]);
+        assert_eq!(g.cells.iter().filter(|&&v| v != 0).count(), 8);
+        // Beam by beam, the same rays would count every pass.
+        let mut per_beam = grid();
+        for &(from, to, hit) in &rays {
+            insert_ray(&mut per_beam, from, to, hit, &cfg);
+        }
+        assert_eq!(row(&per_beam), [-3, -3, -3, -3, -3, 5, -1, 3, 0, 0]);
+        // The next scan changes every cell again, once.
+        inserter.insert(&mut g, rays.iter().copied(), &cfg);
+        assert_eq!(row(&g), [-2, -2, -2, -2, -2, 6, -2, 6, 0, 0]);
+    }
+
+    #[test]
+    fn once_per_scan_scratch_follows_the_grid_size_and_the_generation_wrap() {
+        let cfg = ScanInsertConfig::default();
+        // 0.3 m along +x from the centres of (0, 0) and (0, 2).
+        let low = rays_from(Pose2::new(0.05, 0.05, 0.0), &[beam(0.3, 0.0)], &cfg);
+        let high = rays_from(Pose2::new(0.05, 0.25, 0.0), &[beam(0.3, 0.0)], &cfg);
+        let row =
+            |g: &OccupancyGrid, y| (0..4).map(|x| g.get(c(x, y)).unwrap()).collect::<Vec<_>>();
+        let mut inserter = OncePerScanInserter::default();
+        // The 10 x 5 grid after a 4 x 4 one: the scratch grows with the grid.
+        inserter.insert(
+            &mut OccupancyGrid::new(geometry(4, 4, 0.1, (0.0, 0.0))),
+            low.iter().copied(),
+            &cfg,
+        );
+        let mut g = grid();
+        inserter.insert(&mut g, high.iter().copied(), &cfg);
+        assert_eq!(row(&g, 2), [-1, -1, -1, 3]);
+        // The scans after the last generation start the stamps over: a cell no scan has
+        // touched yet still changes.
+        inserter.generation = u32::MAX - 1;
+        inserter.insert(&mut g, high.iter().copied(), &cfg);
+        assert_eq!(inserter.generation, u32::MAX);
+        inserter.insert(&mut g, low.iter().copied(), &cfg);
+        assert_eq!(
+            (row(&g, 2), row(&g, 0)),
+            (vec![-2, -2, -2, 6], vec![-1, -1, -1, 3])
+        );
+    }
+
+    #[test]
+    fn once_per_scan_saturates_at_the_log_odds_limits() {
+        // Arrange: increments of 100 on cells near the limits (and one at -128, below
+        // the lower limit, as a map file may hold).
+        let cfg = ScanInsertConfig {
+            hit_log_odds: 100,
+            miss_log_odds: 100,
+            ..Default::default()
+        };
+        let mut g = grid();
+        for (x, v) in [(0, -120), (1, 50), (2, -128), (3, 0), (4, -27), (5, 120)] {
+            g.set(c(x, 2), v);
+        }
+        g.set(c(3, 0), LOG_ODDS_MAX);
+        let rays: Vec<Ray> = [(0.25, 0.5), (0.05, 0.3)]
+            .into_iter()
+            .flat_map(|(y, r)| rays_from(Pose2::new(0.05, y, 0.0), &[beam(r, 0.0)], &cfg))
+            .collect();
+        // Act.
+        OncePerScanInserter::default().insert(&mut g, rays.into_iter(), &cfg);
+        // Assert.
+        let row = (0..6).map(|x| g.get(c(x, 2)).unwrap()).collect::<Vec<_>>();
+        let (min, max) = (LOG_ODDS_MIN, LOG_ODDS_MAX);
+        assert_eq!(row, [min, -50, min, -100, min, max]);
+        assert_eq!(g.get(c(3, 0)), Some(max));
+        assert_eq!(g.get(c(0, 0)), Some(-100));
+    }
+
+    #[test]
+    fn once_per_scan_equals_insert_beam_when_no_two_beams_share_a_cell() {
+        // Arrange: beams from six sensor poses (as when de-skewing), on a prior map with
+        // all sorts of values: diagonal hits, one cut at the maximum range, one dropped
+        // under the minimum range, one whose end lies off the grid.
+        let cfg = ScanInsertConfig {
+            max_range_m: 0.8,
+            ..Default::default()
+        };
+        let (pi, theta) = (std::f64::consts::PI, 1.0);
+        let poses = [
+            Pose2::new(-0.9, -0.4, 0.0),
+            Pose2::new(-0.9, 0.9, 0.0),
+            Pose2::new(0.5, 0.0, theta),
+            Pose2::new(0.7, -0.45, 0.0),
+            Pose2::new(0.0, 0.5, 0.0),
+            Pose2::new(-0.3, 0.2, pi),
+        ];
+        let beams: Vec<Beam> = [
+            (0.6, 0.3),
+            (1.5, -0.2),
+            (0.5, 0.9),
+            (0.6, -0.5),
+            (0.1, 0.0),
+            (0.45, 0.4),
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, &(r, a))| Beam {
+            range_m: r,
+            angle_rad: a,
+            dt_s: i as f32 * 0.01,
+        })
+        .collect();
+        let pose_at = |dt: f64| poses[(dt * 100.0).round() as usize];
+        let mut prior = OccupancyGrid::new(geometry(40, 30, 0.05, (-1.0, -0.5)));
+        for (i, v) in prior.cells.iter_mut().enumerate() {
+            // -100..=100: clear of the limits, so every increment shows.
+            *v = (((i * 37) % 201) as i32 - 100) as i8;
+        }
+        let rays = rays_of(&beams, &cfg, pose_at);
+        let g = prior.geometry;
+        // The premise: five rays (the short beam dropped), one cut, none sharing a cell.
+        assert_eq!(rays.len(), 5);
+        assert_eq!(rays.iter().filter(|r| !r.2).count(), 1);
+        let mut seen = HashSet::new();
+        let mut touched = 0;
+        for r in &rays {
+            let mut cells = ray_cells(&g, r);
+            for &cell in &cells {
+                assert!(seen.insert(cell), "{cell:?} is on two rays");
+            }
+            if !r.2 {
+                cells.pop(); // a cut ray leaves its end cell alone
+            }
+            touched += cells.iter().filter(|&&c| g.index(c).is_some()).count();
+        }
+        assert!(g.index(*ray_cells(&g, &rays[3]).last().unwrap()).is_none());
+        // Act: the scan at once, and beam by beam.
+        let mut once = prior.clone();
+        OncePerScanInserter::default().insert(&mut once, rays.iter().copied(), &cfg);
+        let mut by_beam = prior.clone();
+        for (b, p) in beams.iter().zip(&poses) {
+            insert_beam(&mut by_beam, p, b, &cfg);
+        }
+        // Assert: the same map, in which every cell the rays touch on the grid changed.
+        assert_eq!(once, by_beam);
+        let changed = (0..g.len())
+            .filter(|&i| once.cells[i] != prior.cells[i])
+            .count();
+        assert_eq!(changed, touched);
     }
 }

@@ -196,18 +196,15 @@ pub fn plan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::test_grids::grid_from_rows;
+    use crate::fixtures::{grid_from_rows, room_rows};
 
-    fn world(rows: &[&str]) -> ObstacleDistanceGrid {
+    fn world(rows: &[String]) -> ObstacleDistanceGrid {
         ObstacleDistanceGrid::new(&grid_from_rows(rows, (-1.0, 0.0)))
     }
 
     /// A 30x12 room: walls on the border, free inside.
     fn room() -> ObstacleDistanceGrid {
-        let mut rows = vec!["#".repeat(30)];
-        rows.extend(std::iter::repeat_n(format!("#{}#", ".".repeat(28)), 10));
-        rows.push("#".repeat(30));
-        world(&rows.iter().map(String::as_str).collect::<Vec<_>>())
+        world(&room_rows(30, 12, |_, _| '.'))
     }
 
     fn centre(grid: &ObstacleDistanceGrid, x: i32, y: i32) -> (f64, f64) {
@@ -276,7 +273,7 @@ mod tests {
             rows.push(format!("?......{wall}......?"));
         }
         rows.push("?".repeat(19));
-        let grid = world(&rows.iter().map(String::as_str).collect::<Vec<_>>());
+        let grid = world(&rows);
         let (a, b) = (centre(&grid, 3, 5), centre(&grid, 15, 5));
         assert_eq!(
             plan(&grid, a, b, &exact(0.1)).unwrap_err().reason,

@@ -285,18 +285,7 @@ impl GridSearch {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A mask from rows written top (highest y) first: `#` blocked, anything else open.
-    fn mask(rows: &[&str]) -> PassabilityGrid {
-        let (w, h) = (rows[0].len(), rows.len());
-        let mut m = vec![false; w * h];
-        for (r, row) in rows.iter().enumerate() {
-            for (x, ch) in row.chars().enumerate() {
-                m[(h - 1 - r) * w + x] = ch != '#';
-            }
-        }
-        PassabilityGrid::from_mask(w, h, m)
-    }
+    use crate::fixtures::mask_from_rows as mask;
 
     fn c(x: i32, y: i32) -> Cell {
         Cell::new(x, y)

@@ -10,5 +10,3 @@ pub mod passability;
 pub mod simplify;
 
 pub mod plugin;
-#[cfg(test)]
-pub(crate) mod test_grids;

@@ -162,23 +162,13 @@ impl ObstacleDistanceGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{draw, drawn_grid};
 
     #[test]
     fn nearest_traversable_cell() {
         // 7 x 3 cells at 0.1 m, all free but an occupied column at x = 0: cells clear
         // 0.15 m from x = 2 on.
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 7,
-            height: 3,
-            meters_per_cell: 0.1,
-        };
-        let mut m = OccupancyGrid::new(g);
-        m.cells
-            .iter_mut()
-            .enumerate()
-            .for_each(|(i, v)| *v = if i % 7 == 0 { 100 } else { -100 });
+        let m = drawn_grid(&["#......"; 3], 0.1, (0.0, 0.0));
         let d = ObstacleDistanceGrid::new(&m);
         // The grid's edge is no obstacle, so (2, 1) is the nearest clear cell to (0.15, 0.15).
         assert_eq!(
@@ -195,26 +185,12 @@ mod tests {
     /// The course's distance check: a 25x25 grid at 0.1 m, unknown border ring (index 0 and
     /// 24), occupied ring at 1 and 23, free inside.
     fn ringed() -> OccupancyGrid {
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 25,
-            height: 25,
-            meters_per_cell: 0.1,
-        };
-        let mut grid = OccupancyGrid::new(g);
-        for y in 0..25 {
-            for x in 0..25 {
-                let ring = x.min(y).min(24 - x).min(24 - y);
-                let v = match ring {
-                    0 => 0,
-                    1 => 100,
-                    _ => -100,
-                };
-                grid.set(Cell::new(x, y), v);
-            }
-        }
-        grid
+        let rows = draw(25, 25, |x, y| match x.min(y).min(24 - x).min(24 - y) {
+            0 => '?',
+            1 => '#',
+            _ => '.',
+        });
+        drawn_grid(&rows, 0.1, (0.0, 0.0))
     }
 
     #[test]

@@ -241,7 +241,8 @@ fn label_components(width: usize, height: usize, passable: &[bool]) -> Vec<u32> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mapping::{Cell, GridGeometry, OccupancyGrid};
+    use crate::fixtures::geometry;
+    use crate::mapping::{Cell, OccupancyGrid};
 
     #[test]
     fn diagonal_constant_is_rounded_sqrt2() {
@@ -300,14 +301,7 @@ mod tests {
     #[test]
     fn wall_cost_falls_off_to_max_distance() {
         // A 1x7 corridor at 0.1 m: obstacles at both ends, free inside.
-        let g = GridGeometry {
-            origin_x: 0.0,
-            origin_y: 0.0,
-            width: 7,
-            height: 1,
-            meters_per_cell: 0.1,
-        };
-        let mut grid = OccupancyGrid::new(g);
+        let mut grid = OccupancyGrid::new(geometry(7, 1, 0.1, (0.0, 0.0)));
         for x in 1..6 {
             grid.set(Cell::new(x, 0), -5);
         }

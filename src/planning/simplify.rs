@@ -86,12 +86,12 @@ pub fn simplify(grid: &ObstacleDistanceGrid, robot_radius_m: f64, path: &Path) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::{grid_from_rows, room_rows};
     use crate::planning::astar::{AstarConfig, plan};
-    use crate::planning::test_grids::grid_from_rows;
 
     const R: f64 = 0.05;
 
-    fn world(rows: &[&str]) -> ObstacleDistanceGrid {
+    fn world<S: AsRef<str>>(rows: &[S]) -> ObstacleDistanceGrid {
         ObstacleDistanceGrid::new(&grid_from_rows(rows, (0.0, 0.0)))
     }
 
@@ -123,10 +123,7 @@ mod tests {
 
     #[test]
     fn open_room_is_one_segment() {
-        let mut rows = vec!["#".repeat(30)];
-        rows.extend(std::iter::repeat_n(format!("#{}#", ".".repeat(28)), 10));
-        rows.push("#".repeat(30));
-        let grid = world(&rows.iter().map(String::as_str).collect::<Vec<_>>());
+        let grid = world(&room_rows(30, 12, |_, _| '.'));
         let (path, w) = simplified(&grid, Cell::new(2, 2), Cell::new(26, 7));
         assert_eq!(w, vec![path.waypoints[0], *path.waypoints.last().unwrap()]);
         assert_segments_safe(&grid, &w);
@@ -171,7 +168,7 @@ mod tests {
             ));
         }
         rows.push("#".repeat(24));
-        let grid = world(&rows.iter().map(String::as_str).collect::<Vec<_>>());
+        let grid = world(&rows);
         let (path, w) = simplified(&grid, Cell::new(3, 8), Cell::new(20, 9));
         assert!(w.len() >= 3 && w.len() < path.cells.len(), "{w:?}");
         assert_segments_safe(&grid, &w);

@@ -225,10 +225,11 @@ pub fn recording_to_string(rec: &Recording) -> Result<String, String> {
 pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingError> {
     let path = path.as_ref();
     let file = path.display().to_string();
-    let text = crate::core::text_file::read_to_string(path).map_err(|source| RecordingError::Io {
-        file: file.clone(),
-        source,
-    })?;
+    let text =
+        crate::core::text_file::read_to_string(path).map_err(|source| RecordingError::Io {
+            file: file.clone(),
+            source,
+        })?;
     parse_recording(&text, &file)
 }
 
@@ -367,8 +368,8 @@ mod compact_scan {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
-    use rand_xoshiro::Xoshiro256PlusPlus;
+    use crate::fixtures::seeded;
+    use rand::RngExt;
 
     fn beam(range_m: f32, angle_rad: f32, dt_s: f32) -> Beam {
         Beam {
@@ -517,7 +518,7 @@ mod tests {
     #[test]
     fn many_beams_write_and_read_fast() {
         let (n_scans, n_beams) = (400, 300);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut rng = seeded(3);
         let scans: Vec<Scan> = (0..n_scans)
             .map(|i| Scan {
                 time_s: i as f64 * 0.1,

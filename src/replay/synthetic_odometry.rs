@@ -28,9 +28,9 @@
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
+use crate::core::rng::stream;
 use crate::geometry::{Pose2, StampedPose, wrap_angle};
 use crate::localization::motion_model::RtrMotion;
-use crate::core::rng::stream;
 
 /// The stream purpose of synthetic odometry noise (keys the random stream).
 const PURPOSE: u64 = 0x0D0_5E7;
@@ -120,6 +120,7 @@ pub fn synthesize_odometry(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::mean_std;
 
     fn sp(t: f64, x: f64, y: f64, theta: f64) -> StampedPose {
         StampedPose {
@@ -182,8 +183,7 @@ mod tests {
         let v: Vec<f64> = (0..4000)
             .map(|s| f(&synthesize_odometry(poses, &cfg, s).last().unwrap().pose))
             .collect();
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+        mean_std(&v).1
     }
 
     #[test]

@@ -397,8 +397,8 @@ impl FaultPlayer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::seeded;
     use crate::sensor::Beam;
-    use crate::sim::test_support::seeded;
 
     fn scan(n: usize) -> Scan {
         Scan {
@@ -494,11 +494,11 @@ mod tests {
 
     #[test]
     fn the_simulator_plays_each_fault_at_its_time() {
+        use crate::fixtures::room;
         use crate::sensor::VelocityCommand;
         use crate::sim::diff_drive::RobotConfig;
         use crate::sim::lidar_sim::LidarConfig;
         use crate::sim::simulator::Simulator;
-        use crate::sim::test_support::room;
         use crate::sim::wheel_odometry::OdometryNoiseConfig;
         // A 4 m x 2 m room; the robot at (1, 1) facing +x sees the wall 3.05 m ahead.
         let faults = FaultsConfig {

@@ -243,7 +243,7 @@ mod tests {
     use std::f64::consts::{FRAC_PI_2, PI};
 
     use super::*;
-    use crate::sim::test_support::{mean_std, room, seeded};
+    use crate::fixtures::{mean_std, room, seeded};
 
     /// The interior spans x 0.05..2.05 and y 0.05..1.05.
     fn room_2x1() -> World {

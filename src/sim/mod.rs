@@ -9,6 +9,3 @@ pub mod plugin;
 pub mod simulator;
 pub mod wheel_odometry;
 pub mod world;
-
-#[cfg(test)]
-mod test_support;

@@ -278,8 +278,8 @@ impl Simulator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixtures::room;
     use crate::geometry::interpolate_track;
-    use crate::sim::test_support::room;
 
     /// A 4 m × 2 m room (interior x 0.05..4.05, y 0.05..2.05) with the default robot.
     fn sim_with(

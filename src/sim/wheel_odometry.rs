@@ -163,9 +163,9 @@ mod tests {
     use std::f64::consts::FRAC_PI_2;
 
     use super::*;
+    use crate::fixtures::{mean_std, seeded};
     use crate::geometry::wrap_angle;
     use crate::sim::diff_drive::wheel_travel_delta;
-    use crate::sim::test_support::{mean_std, seeded};
 
     const B: f64 = 0.0779;
 
