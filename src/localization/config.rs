@@ -7,7 +7,7 @@ use super::kld::KldConfig;
 use super::motion_model::ActionModelConfig;
 use super::recovery::RecoveryConfig;
 use super::resample::ResamplePolicy;
-use super::sensor_model::SensorModelConfig;
+use super::sensor_model::{LikelihoodKernel, SensorModelConfig};
 
 /// The most particles a configuration may ask for (about 160 times what two cores
 /// weigh at 10 Hz; some 400 MB of particles).
@@ -24,6 +24,9 @@ pub struct FilterConfig {
     pub action_model: ActionModelConfig,
     /// Sensor model. Default: likelihood field.
     pub sensor_model: SensorModelConfig,
+    /// How the likelihood field's beams are computed: `Simd` (default) or `Scalar`, the
+    /// reference kept for tests and the benchmark. Both give the same bits.
+    pub likelihood_kernel: LikelihoodKernel,
     /// When to resample. Default: when N_eff < 0.5 N.
     pub resample: ResamplePolicy,
     /// Initial position spread around the start pose, m. Default 0 (the start is known).
@@ -45,6 +48,7 @@ impl Default for FilterConfig {
             particles: 1000,
             action_model: ActionModelConfig::default(),
             sensor_model: SensorModelConfig::default(),
+            likelihood_kernel: LikelihoodKernel::default(),
             resample: ResamplePolicy::default(),
             initial_xy_std_m: 0.0,
             initial_theta_std_rad: 0.0,

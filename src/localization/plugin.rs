@@ -22,7 +22,7 @@ pub use super::quality::FilterQuality;
 use super::quality::log_per_beam_likelihood;
 use super::recovery::roughen;
 use super::resample::{low_variance_indices, resample_to};
-use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods};
+use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods_with};
 use crate::core::rng::stream;
 use crate::core::schedule::{RobotSystems, Tick};
 use crate::core::{LocalizationState, Mode, PoseEstimate, PreparedScan, RunSeed, TickClock};
@@ -124,7 +124,13 @@ fn likelihood(
         ));
     }
     let model = &state.model.as_ref().expect("built above").1;
-    log_likelihoods(model, &particles.0, points, &mut state.log_l);
+    log_likelihoods_with(
+        model,
+        &particles.0,
+        points,
+        config.likelihood_kernel,
+        &mut state.log_l,
+    );
     let beams = points.hit.iter().filter(|&&h| h).count();
     let ln_w = log_per_beam_likelihood(&particles.0.weight, &state.log_l, beams);
     apply_log_likelihoods(&mut particles.0, &state.log_l);

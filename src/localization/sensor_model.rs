@@ -125,6 +125,23 @@ impl SensorModelConfig {
     }
 }
 
+/// How the likelihood field's per-beam loop runs. Both give the same bits (see
+/// [`log_likelihoods_with`]); the choice exists so the scalar path stays in the code, the
+/// tests and the benchmark as the reference the lanes are checked against.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LikelihoodKernel {
+    /// One particle at a time, beam after beam (the reference).
+    Scalar,
+    /// [`LANES`] particles at a time in `wide`'s portable, safe vectors (SSE2 / AVX on
+    /// x86-64, NEON on aarch64, a scalar fallback inside `wide` elsewhere) (default).
+    #[default]
+    Simd,
+}
+
+/// Particles weighed together by [`LikelihoodKernel::Simd`]: eight f32 lanes (`wide`'s
+/// `f32x8`), one AVX register or two SSE2 / NEON registers.
+pub const LANES: usize = 8;
+
 /// A sensor model made ready for one map: the tabulated field or the ray-cast mask.
 #[derive(Clone, Debug)]
 pub enum SensorModel {
@@ -135,6 +152,11 @@ pub enum SensorModel {
         /// Distance from each cell centre to the nearest obstacle cell centre, m, cut
         /// at `max_distance_m`.
         distance_m: Vec<f32>,
+        /// Per cell `k`, the four distances the bilinear interpolation from it reads,
+        /// `[d(k), d(k + 1), d(k + w), d(k + w + 1)]` (0 past the grid's last row and
+        /// column, which no in-bounds endpoint reads): one 16-byte load per beam in the
+        /// lanes kernel instead of four scattered ones.
+        corners: Vec<[f32; 4]>,
         /// `ln(z_hit exp(-e²/2σ²) + z_rand)` at `d = k / inv_step`, with
         /// `e = max(d - res/2, 0)` the distance to the obstacle cell's square.
         table: Vec<f32>,
@@ -174,11 +196,16 @@ impl SensorModel {
             SensorModelConfig::LikelihoodField(c) => {
                 let res = map.geometry.meters_per_cell;
                 let cut = c.max_distance_m as f32;
-                let distance_m =
+                let distance_m: Vec<f32> =
                     distance_transform(&map.geometry, |i| map.cells[i] > c.occupied_threshold)
                         .into_iter()
                         .map(|d| d.min(cut))
                         .collect();
+                let w = map.geometry.width;
+                let at = |k: usize| distance_m.get(k).copied().unwrap_or(0.0);
+                let corners = (0..distance_m.len())
+                    .map(|k| [at(k), at(k + 1), at(k + w), at(k + w + 1)])
+                    .collect();
                 let two_s2 = 2.0 * c.sigma_m * c.sigma_m;
                 // An obstacle fills its whole cell: measure to the square, not the centre.
                 let f = |d: f64| {
@@ -193,6 +220,7 @@ impl SensorModel {
                 Self::LikelihoodField {
                     geometry: map.geometry,
                     distance_m,
+                    corners,
                     table,
                     inv_step: inv_step as f32,
                     floor: f(c.max_distance_m),
@@ -249,51 +277,9 @@ impl SensorModel {
     pub fn log_likelihood_with(&self, x: f64, y: f64, theta: f64, prepared: &PreparedScan) -> f64 {
         let (s, c) = theta.sin_cos();
         match (self, prepared) {
-            (
-                Self::LikelihoodField {
-                    geometry: g,
-                    distance_m,
-                    table,
-                    inv_step,
-                    floor,
-                },
-                PreparedScan::Field(beams),
-            ) => {
-                let inv = 1.0 / g.meters_per_cell;
-                // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
-                let u0 = ((x - g.origin_x) * inv - 0.5) as f32;
-                let v0 = ((y - g.origin_y) * inv - 0.5) as f32;
-                let (c, s) = (c as f32, s as f32);
-                let (umax, vmax) = (g.width as f32 - 1.0, g.height as f32 - 1.0);
-                let w = g.width;
-                let last = table.len() - 1;
-                let mut sum = 0.0f32;
-                for &[ex, ey] in beams {
-                    let u = u0 + c * ex - s * ey;
-                    let v = v0 + s * ex + c * ey;
-                    // The distance, bilinear between the four nearest cell centres: a
-                    // nearest-cell look-up is flat across a cell, and the filter's mean
-                    // then settles anywhere on that plateau. Both are >= 0 here, where
-                    // truncation equals floor (no libm call).
-                    let value = if u >= 0.0 && v >= 0.0 && u < umax && v < vmax {
-                        let (i0, j0) = (u as usize, v as usize);
-                        let (tx, ty) = (u - i0 as f32, v - j0 as f32);
-                        let k = j0 * w + i0;
-                        match (distance_m.get(k..k + 2), distance_m.get(k + w..k + w + 2)) {
-                            (Some(a), Some(b)) => {
-                                let bottom = a[0] + (a[1] - a[0]) * tx;
-                                let top = b[0] + (b[1] - b[0]) * tx;
-                                let d = bottom + (top - bottom) * ty;
-                                table[((d * inv_step) as usize).min(last)]
-                            }
-                            _ => *floor,
-                        }
-                    } else {
-                        *floor
-                    };
-                    sum += value;
-                }
-                sum as f64
+            (Self::LikelihoodField { .. }, PreparedScan::Field(beams)) => {
+                let f = self.field().expect("the likelihood field");
+                f.scalar(f.pose(x, y, s, c), beams) as f64
             }
             (
                 Self::Report {
@@ -342,28 +328,203 @@ impl SensorModel {
     }
 }
 
-/// Computes every particle's log likelihood into `out`, in parallel over fixed chunks
-/// (a pure function of each particle, so the thread count cannot change it).
+impl SensorModel {
+    /// The likelihood field's tables, borrowed (`None` for the report's model).
+    fn field(&self) -> Option<Field<'_>> {
+        match self {
+            Self::LikelihoodField {
+                geometry,
+                distance_m,
+                corners,
+                table,
+                inv_step,
+                floor,
+            } => Some(Field {
+                geometry,
+                distance_m,
+                corners,
+                table,
+                inv_step: *inv_step,
+                floor: *floor,
+            }),
+            Self::Report { .. } => None,
+        }
+    }
+}
+
+/// The likelihood field's tables, as both kernels read them.
+///
+/// For a particle at `(x, y, θ)` and a beam ending at `(eₓ, e_y)` in the robot frame
+/// (cell units), the endpoint in grid coordinates whose whole numbers are cell centres is
+/// `u = u₀ + cos θ eₓ - sin θ e_y`, `v = v₀ + sin θ eₓ + cos θ e_y` with
+/// `u₀ = (x - origin_x) / res - ½`; with `i = ⌊u⌋`, `j = ⌊v⌋`, `tₓ = u - i`, `t_y = v - j`
+/// and `dᵢⱼ` the cell distances,
+/// `d = (d₀₀ + (d₁₀ - d₀₀) tₓ) + ((d₀₁ + (d₁₁ - d₀₁) tₓ) - (d₀₀ + (d₁₀ - d₀₀) tₓ)) t_y`,
+/// the beam scores `table[min(⌊d · inv_step⌋, last)]` (its `ln p`), or `floor` when the
+/// endpoint is off the grid, and the particle scores the f32 sum over its beams in beam
+/// order.
+struct Field<'a> {
+    geometry: &'a GridGeometry,
+    distance_m: &'a [f32],
+    corners: &'a [[f32; 4]],
+    table: &'a [f32],
+    inv_step: f32,
+    floor: f32,
+}
+
+impl Field<'_> {
+    /// A particle's `[u₀, v₀, cos θ, sin θ]` in f32 (from f64, as both kernels take it).
+    #[inline]
+    fn pose(&self, x: f64, y: f64, sin: f64, cos: f64) -> [f32; 4] {
+        let g = self.geometry;
+        let inv = 1.0 / g.meters_per_cell;
+        // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
+        [
+            ((x - g.origin_x) * inv - 0.5) as f32,
+            ((y - g.origin_y) * inv - 0.5) as f32,
+            cos as f32,
+            sin as f32,
+        ]
+    }
+
+    /// One particle, beam after beam: the reference kernel.
+    fn scalar(&self, [u0, v0, c, s]: [f32; 4], beams: &[[f32; 2]]) -> f32 {
+        let g = self.geometry;
+        let (umax, vmax) = (g.width as f32 - 1.0, g.height as f32 - 1.0);
+        let w = g.width;
+        let (distance_m, table) = (self.distance_m, self.table);
+        let last = table.len() - 1;
+        let mut sum = 0.0f32;
+        for &[ex, ey] in beams {
+            let u = u0 + c * ex - s * ey;
+            let v = v0 + s * ex + c * ey;
+            // The distance, bilinear between the four nearest cell centres: a
+            // nearest-cell look-up is flat across a cell, and the filter's mean
+            // then settles anywhere on that plateau. Both are >= 0 here, where
+            // truncation equals floor (no libm call).
+            let value = if u >= 0.0 && v >= 0.0 && u < umax && v < vmax {
+                let (i0, j0) = (u as usize, v as usize);
+                let (tx, ty) = (u - i0 as f32, v - j0 as f32);
+                let k = j0 * w + i0;
+                match (distance_m.get(k..k + 2), distance_m.get(k + w..k + w + 2)) {
+                    (Some(a), Some(b)) => {
+                        let bottom = a[0] + (a[1] - a[0]) * tx;
+                        let top = b[0] + (b[1] - b[0]) * tx;
+                        let d = bottom + (top - bottom) * ty;
+                        table[((d * self.inv_step) as usize).min(last)]
+                    }
+                    _ => self.floor,
+                }
+            } else {
+                self.floor
+            };
+            sum += value;
+        }
+        sum
+    }
+
+    /// [`Self::scalar`] for [`LANES`] particles at once, lane `l` the particle at
+    /// `pose[l]`, in `wide`'s portable vectors (AVX or two SSE2 registers on x86-64,
+    /// two NEON registers on aarch64, plain arrays elsewhere). Only the two look-ups (the
+    /// corners and the table) are per lane, there being no gather on SSE2 or NEON.
+    ///
+    /// Every lane does the scalar kernel's f32 operations in the same order (no fused
+    /// multiply-add, no reassociation) and sums its beams in beam order, so each lane's
+    /// result equals the scalar kernel's to the bit; a test checks it. Off-grid lanes
+    /// are steered to cell 0 so that every look-up is in bounds without a branch, and
+    /// take the floor instead of what they read.
+    fn lanes(&self, pose: &[[f32; 4]; LANES], beams: &[[f32; 2]]) -> [f32; LANES] {
+        use std::array::from_fn;
+        use wide::{f32x8, i32x8};
+        let g = self.geometry;
+        let (corners, table) = (self.corners, self.table);
+        let lane = |k: usize| f32x8::from_array(from_fn(|l| pose[l][k]));
+        let (u0, v0, c, s) = (lane(0), lane(1), lane(2), lane(3));
+        let zero = f32x8::splat(0.0);
+        let umax = f32x8::splat(g.width as f32 - 1.0);
+        let vmax = f32x8::splat(g.height as f32 - 1.0);
+        let w = i32x8::splat(g.width as i32);
+        let last = i32x8::splat(table.len() as i32 - 1);
+        let (inv_step, floor) = (f32x8::splat(self.inv_step), f32x8::splat(self.floor));
+        let mut sum = zero;
+        for &[ex, ey] in beams {
+            let (ex, ey) = (f32x8::splat(ex), f32x8::splat(ey));
+            let u = u0 + c * ex - s * ey;
+            let v = v0 + s * ex + c * ey;
+            let inside = u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(umax) & v.simd_lt(vmax);
+            let (u, v) = (inside.select(u, zero), inside.select(v, zero));
+            // 0 <= u < width here: truncation is the scalar kernel's `as usize`.
+            let (i0, j0) = (u.fast_trunc_int(), v.fast_trunc_int());
+            let (tx, ty) = (u - f32x8::from_i32x8(i0), v - f32x8::from_i32x8(j0));
+            let k = (j0 * w + i0).to_array();
+            let q: [[f32; 4]; LANES] = from_fn(|l| corners[k[l] as usize]);
+            let corner = |n: usize| f32x8::from_array(from_fn(|l| q[l][n]));
+            let (a0, a1, b0, b1) = (corner(0), corner(1), corner(2), corner(3));
+            let bottom = a0 + (a1 - a0) * tx;
+            let top = b0 + (b1 - b0) * tx;
+            let d = bottom + (top - bottom) * ty;
+            // 0 <= d <= max_distance_m: truncation in i32 is the scalar `as usize`.
+            let t = (d * inv_step).fast_trunc_int().min(last).to_array();
+            let value = f32x8::from_array(from_fn(|l| table[t[l] as usize]));
+            sum += inside.select(value, floor);
+        }
+        sum.to_array()
+    }
+}
+
+/// Computes every particle's log likelihood into `out` with the default kernel
+/// ([`LikelihoodKernel::Simd`]); see [`log_likelihoods_with`].
 pub fn log_likelihoods(
     model: &SensorModel,
     particles: &Particles,
     scan: &ScanPoints,
     out: &mut Vec<f64>,
 ) {
+    log_likelihoods_with(model, particles, scan, LikelihoodKernel::default(), out);
+}
+
+/// Computes every particle's log likelihood into `out`, in parallel over fixed chunks
+/// (a pure function of each particle, so the thread count cannot change it). The
+/// likelihood field runs `kernel`; both kernels give the same bits. The report's model
+/// always casts its rays one particle at a time (its rays are grouped inside).
+pub fn log_likelihoods_with(
+    model: &SensorModel,
+    particles: &Particles,
+    scan: &ScanPoints,
+    kernel: LikelihoodKernel,
+    out: &mut Vec<f64>,
+) {
     out.resize(particles.len(), 0.0);
     let prepared = model.prepare(scan);
+    let Particles { x, y, theta, .. } = particles;
+    let one = |i: usize| model.log_likelihood_with(x[i], y[i], theta[i], &prepared);
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(chunk, o)| {
             let base = chunk * CHUNK;
-            for (k, v) in o.iter_mut().enumerate() {
-                let i = base + k;
-                *v = model.log_likelihood_with(
-                    particles.x[i],
-                    particles.y[i],
-                    particles.theta[i],
-                    &prepared,
-                );
+            let (field, beams) = match (kernel, model.field(), &prepared) {
+                (LikelihoodKernel::Simd, Some(f), PreparedScan::Field(b)) => (f, b),
+                _ => {
+                    for (k, v) in o.iter_mut().enumerate() {
+                        *v = one(base + k);
+                    }
+                    return;
+                }
+            };
+            let done = base + (o.len() / LANES) * LANES;
+            let mut groups = o.chunks_exact_mut(LANES);
+            for (n, group) in groups.by_ref().enumerate() {
+                let i = base + n * LANES;
+                let pose = std::array::from_fn(|l| {
+                    let (s, c) = theta[i + l].sin_cos();
+                    field.pose(x[i + l], y[i + l], s, c)
+                });
+                for (v, l) in group.iter_mut().zip(field.lanes(&pose, beams)) {
+                    *v = l as f64;
+                }
+            }
+            for (k, v) in groups.into_remainder().iter_mut().enumerate() {
+                *v = one(done + k);
             }
         });
 }
@@ -514,6 +675,48 @@ mod tests {
             (0.02, -0.02),
         ] {
             assert!(best > at(dx, dy), "({dx}, {dy}): {best} vs {}", at(dx, dy));
+        }
+    }
+
+    #[test]
+    fn simd_kernel_equals_the_scalar_kernel_bit_for_bit() {
+        // Random particles, some off the grid and some half off, over random scans of
+        // the room (a count that leaves a remainder after the lanes and the chunks).
+        use rand::RngExt;
+        let map = room();
+        let model = SensorModel::build(&SensorModelConfig::default(), &map);
+        let mut rng = crate::core::rng::stream(3, 0, 0, 0);
+        for trial in 0..4 {
+            let truth = Pose2::new(
+                rng.random_range(0.3..2.7),
+                rng.random_range(0.3..2.7),
+                rng.random_range(-3.2..3.2),
+            );
+            let scan = scan_from(&map, truth);
+            let n = CHUNK + 3 * LANES + 5 + trial;
+            let mut p = Particles::at_pose(n, truth);
+            for i in 0..n {
+                p.x[i] = rng.random_range(-1.0..4.0);
+                p.y[i] = rng.random_range(-1.0..4.0);
+                p.theta[i] = rng.random_range(-7.0..7.0);
+            }
+            let (mut scalar, mut simd) = (Vec::new(), Vec::new());
+            log_likelihoods_with(&model, &p, &scan, LikelihoodKernel::Scalar, &mut scalar);
+            log_likelihoods_with(&model, &p, &scan, LikelihoodKernel::Simd, &mut simd);
+            assert_eq!(scalar.len(), n);
+            for i in 0..n {
+                assert_eq!(
+                    scalar[i].to_bits(),
+                    simd[i].to_bits(),
+                    "particle {i} at {:?}: scalar {} vs simd {}",
+                    p.pose(i),
+                    scalar[i],
+                    simd[i]
+                );
+                // And the one-pose entry point is the scalar kernel.
+                let one = model.log_likelihood(p.x[i], p.y[i], p.theta[i], &scan);
+                assert_eq!(one.to_bits(), scalar[i].to_bits());
+            }
         }
     }
 
