@@ -63,6 +63,8 @@ pub struct FilterState {
     /// Odometry at the previous scan's reference time.
     pub last_odometry: Option<Pose2>,
     model: Option<(u64, SensorModel)>,
+    /// What `model` was built from: the grid's placement and its obstacle cells.
+    model_obstacles: (Option<crate::mapping::GridGeometry>, Vec<bool>),
     log_l: Vec<f64>,
     indices: Vec<usize>,
     scratch: Particles,
@@ -118,10 +120,30 @@ fn likelihood(
     };
     let state = &mut *state;
     if state.model.as_ref().is_none_or(|(v, _)| *v != map.version) {
-        state.model = Some((
-            map.version,
-            SensorModel::build(&config.sensor_model, &map.grid),
-        ));
+        // The model depends on the map only through its obstacle cells. Most scans
+        // change log odds but not which cells are obstacles; those keep the model
+        // instead of paying for a distance transform (in SLAM it was a third of a
+        // replay once the likelihood ran in SIMD).
+        let threshold = config.sensor_model.occupied_threshold();
+        let (geometry, obstacles) = &mut state.model_obstacles;
+        let same = *geometry == Some(map.grid.geometry)
+            && obstacles.len() == map.grid.cells.len()
+            && obstacles
+                .iter()
+                .zip(&map.grid.cells)
+                .all(|(&o, &c)| o == (c > threshold));
+        match &mut state.model {
+            Some((version, _)) if same => *version = map.version,
+            _ => {
+                *geometry = Some(map.grid.geometry);
+                obstacles.clear();
+                obstacles.extend(map.grid.cells.iter().map(|&c| c > threshold));
+                state.model = Some((
+                    map.version,
+                    SensorModel::build(&config.sensor_model, &map.grid),
+                ));
+            }
+        }
     }
     let model = &state.model.as_ref().expect("built above").1;
     log_likelihoods_with(

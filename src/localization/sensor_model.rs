@@ -98,6 +98,15 @@ impl Default for SensorModelConfig {
 }
 
 impl SensorModelConfig {
+    /// Cells with log odds above this are the obstacles the model is built from: a
+    /// [`SensorModel`] depends on the map only through the set of such cells.
+    pub fn occupied_threshold(&self) -> i8 {
+        match self {
+            Self::LikelihoodField(c) => c.occupied_threshold,
+            Self::Report(c) => c.occupied_threshold,
+        }
+    }
+
     /// Checks the values; the error names the field.
     pub fn validate(&self) -> Result<(), String> {
         match self {
