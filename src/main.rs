@@ -60,7 +60,9 @@ fn main() -> ExitCode {
             what: BenchKind::Particles,
             log,
             quick,
-        }) => botlab::eval::particle_bench::bench_particles(&log, quick)
+            threads,
+        }) => commands::set_threads(threads)
+            .and_then(|()| botlab::eval::particle_bench::bench_particles(&log, quick))
             .map(|()| ExitCode::SUCCESS),
         Some(Command::Relations {
             trajectory,

@@ -93,6 +93,9 @@ pub enum Command {
         /// A short run (under a minute).
         #[arg(long)]
         quick: bool,
+        /// Worker threads for the data-parallel stages (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Drives the real MBot: the control board and the RPLidar over serial, the stack at
     /// 10 Hz on the wall clock, every received message recorded to an LCM log (replay

@@ -8,12 +8,13 @@ use crate::run::robot::RobotReport;
 pub fn print_metrics(m: &Metrics) {
     match m.source {
         Source::Replay => println!(
-            "{}: {:?}, {} scans in {:.1} s of log, replayed in {:.2} s ({} skipped, {} short)",
+            "{}: {:?}, {} scans in {:.1} s of log, replayed in {:.2} s ({:.1}x real time; {} skipped, {} short)",
             m.name,
             m.mode,
             m.scans,
             m.sim_time_s,
             m.wall_time_s,
+            m.speed_x_real_time,
             m.scans_skipped,
             m.short_scans.unwrap_or(0)
         ),

@@ -17,6 +17,7 @@ use bevy_ecs::schedule::LogLevel;
 use crate::config::StackConfig;
 use crate::core::PreparedScan;
 use crate::localization::config::FilterConfig;
+use crate::localization::sensor_model::LikelihoodKernel;
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::eval::report_baseline::{BaselineFilter, Trig};
 use crate::sensor::scan_points::ScanPoints;
@@ -236,14 +237,8 @@ fn sweep(
 /// The workload: the drive-square log when present, else a simulated smoke run.
 pub fn workload(log: &Path) -> Result<(SensorStream, String)> {
     if log.exists() {
-        let stream = SensorStream::from_lcm(
-            log,
-            "TRUE_POSE",
-            &ScanTiming {
-                time_offset_s: 0.1,
-                spread_period_s: 0.0,
-            },
-        )?;
+        // Replay's defaults, so the benchmark times what `botlab replay` runs.
+        let stream = SensorStream::from_lcm(log, "TRUE_POSE", &ScanTiming::default())?;
         return Ok((stream, format!("real: {}", log.display())));
     }
     let rec = std::env::temp_dir().join(format!("botlab_bench_{}.ron", std::process::id()));
@@ -266,7 +261,8 @@ pub fn workload(log: &Path) -> Result<(SensorStream, String)> {
     ))
 }
 
-/// Runs the benchmark and prints its figures.
+/// Runs the benchmark and prints its figures (on the global thread pool: the caller
+/// sets its size, `botlab bench --threads N`).
 pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
     let (stream, what) = workload(log)?;
     let threads = rayon::current_num_threads();
@@ -282,6 +278,21 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         cap,
         threads,
         |n| time_production(&stream, FilterConfig::default(), n, scans),
+    );
+    // The same path with the likelihood field's scalar kernel, in the same run, so the
+    // SIMD kernel's gain is measured under the same load.
+    let scalar = sweep(
+        "production, scalar",
+        if quick { 4_000 } else { 1_000 },
+        cap,
+        threads,
+        |n| {
+            let filter = FilterConfig {
+                likelihood_kernel: LikelihoodKernel::Scalar,
+                ..Default::default()
+            };
+            time_production(&stream, filter, n, scans)
+        },
     );
     let report_prod = sweep(
         "report model, production path",
@@ -323,14 +334,15 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         )
     });
     println!();
-    for s in [&base, &hoisted, &report_prod, &prod] {
+    for s in [&base, &hoisted, &report_prod, &scalar, &prod] {
         let (a, b) = s.fit();
         let label = match s.name.as_str() {
             "baseline" => {
                 "baseline (report Algorithm 2, 0.025 m ray steps, trigonometry per step, 1 thread)"
             }
             "hoisted" => "baseline with the ray trigonometry hoisted (as LLVM compiles it plainly)",
-            "production" => "production (likelihood field)",
+            "production" => "production (likelihood field, SIMD kernel)",
+            "production, scalar" => "production, scalar (likelihood field, scalar kernel)",
             _ => "report ray-cast model on the production path",
         };
         println!("{label}:");
@@ -357,8 +369,25 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
     );
     println!("production ... {} particles at 10 Hz", prod.at_10hz());
     println!(
-        "ratio production / baseline: {:.1}; report model on the production path / baseline: {:.1}",
+        "production, scalar ... {} particles at 10 Hz",
+        scalar.at_10hz()
+    );
+    println!(
+        "ratio production / production, scalar: {:.2}",
+        prod.at_10hz() as f64 / scalar.at_10hz().max(1) as f64
+    );
+    println!(
+        "rays/s per core: production {:.1} M, production, scalar {:.1} M, report model {:.1} M, baseline {:.2} M, hoisted baseline {:.2} M",
+        prod.rays_per_s_per_core() / 1e6,
+        scalar.rays_per_s_per_core() / 1e6,
+        report_prod.rays_per_s_per_core() / 1e6,
+        base.rays_per_s_per_core() / 1e6,
+        hoisted.rays_per_s_per_core() / 1e6
+    );
+    println!(
+        "ratio production / baseline: {:.1}; production, scalar / baseline: {:.1}; report model on the production path / baseline: {:.1}",
         prod.at_10hz() as f64 / base.at_10hz().max(1) as f64,
+        scalar.at_10hz() as f64 / base.at_10hz().max(1) as f64,
         report_prod.at_10hz() as f64 / base.at_10hz().max(1) as f64
     );
     println!(

@@ -153,6 +153,9 @@ pub struct Metrics {
     pub sim_time_s: f64,
     /// Wall-clock time of the run (not of the output writing), s.
     pub wall_time_s: f64,
+    /// How many times faster than real time the run went: `sim_time_s / wall_time_s`
+    /// (about 1 on the robot's wall clock; a replay's speed otherwise).
+    pub speed_x_real_time: f64,
     /// Ticks longer than the period (on the robot's wall clock).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub overruns: Option<u64>,
@@ -247,6 +250,11 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         steps: facts.ticks,
         sim_time_s: facts.sim_time_s,
         wall_time_s: facts.wall_time_s,
+        speed_x_real_time: if facts.wall_time_s > 0.0 {
+            facts.sim_time_s / facts.wall_time_s
+        } else {
+            0.0
+        },
         overruns: facts.overruns,
         longest_tick_ms: facts.longest_tick_ms,
         scans: record.estimates.len() as u64,
