@@ -22,7 +22,7 @@ pub use super::quality::FilterQuality;
 use super::quality::log_per_beam_likelihood;
 use super::recovery::roughen;
 use super::resample::{low_variance_indices, resample_to};
-use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods};
+use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods_with};
 use crate::core::rng::stream;
 use crate::core::schedule::{RobotSystems, Tick};
 use crate::core::{LocalizationState, Mode, PoseEstimate, PreparedScan, RunSeed, TickClock};
@@ -63,6 +63,8 @@ pub struct FilterState {
     /// Odometry at the previous scan's reference time.
     pub last_odometry: Option<Pose2>,
     model: Option<(u64, SensorModel)>,
+    /// What `model` was built from: the grid's placement and its obstacle cells.
+    model_obstacles: (Option<crate::mapping::GridGeometry>, Vec<bool>),
     log_l: Vec<f64>,
     indices: Vec<usize>,
     scratch: Particles,
@@ -118,13 +120,39 @@ fn likelihood(
     };
     let state = &mut *state;
     if state.model.as_ref().is_none_or(|(v, _)| *v != map.version) {
-        state.model = Some((
-            map.version,
-            SensorModel::build(&config.sensor_model, &map.grid),
-        ));
+        // The model depends on the map only through its obstacle cells. Most scans
+        // change log odds but not which cells are obstacles; those keep the model
+        // instead of paying for a distance transform (in SLAM it was a third of a
+        // replay once the likelihood ran in SIMD).
+        let threshold = config.sensor_model.occupied_threshold();
+        let (geometry, obstacles) = &mut state.model_obstacles;
+        let same = *geometry == Some(map.grid.geometry)
+            && obstacles.len() == map.grid.cells.len()
+            && obstacles
+                .iter()
+                .zip(&map.grid.cells)
+                .all(|(&o, &c)| o == (c > threshold));
+        match &mut state.model {
+            Some((version, _)) if same => *version = map.version,
+            _ => {
+                *geometry = Some(map.grid.geometry);
+                obstacles.clear();
+                obstacles.extend(map.grid.cells.iter().map(|&c| c > threshold));
+                state.model = Some((
+                    map.version,
+                    SensorModel::build(&config.sensor_model, &map.grid),
+                ));
+            }
+        }
     }
     let model = &state.model.as_ref().expect("built above").1;
-    log_likelihoods(model, &particles.0, points, &mut state.log_l);
+    log_likelihoods_with(
+        model,
+        &particles.0,
+        points,
+        config.likelihood_kernel,
+        &mut state.log_l,
+    );
     let beams = points.hit.iter().filter(|&&h| h).count();
     let ln_w = log_per_beam_likelihood(&particles.0.weight, &state.log_l, beams);
     apply_log_likelihoods(&mut particles.0, &state.log_l);
