@@ -117,3 +117,49 @@ impl StackOverrides {
         stack
     }
 }
+
+/// The default stack as commented RON (`assets/stacks/default.ron`, made by
+/// `assets/stacks/make_default.py` from `botlab config --plain` and the fields' doc
+/// comments): what `botlab config` prints.
+pub const DEFAULT_STACK_RON: &str = include_str!("../assets/stacks/default.ron");
+
+/// The default stack as plain RON, one field a line.
+pub fn default_stack_plain() -> String {
+    let pretty = ron::ser::PrettyConfig::new().indentor("    ".to_string());
+    ron::ser::to_string_pretty(&StackConfig::default(), pretty).expect("the stack serializes") + "\n"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The field names of a RON value, as dotted paths.
+    fn paths(v: &ron::Value, prefix: &str, out: &mut Vec<String>) {
+        if let ron::Value::Map(m) = v {
+            for (k, v) in m.iter() {
+                let key = match k {
+                    ron::Value::String(s) => s.clone(),
+                    other => format!("{other:?}"),
+                };
+                let p = format!("{prefix}{key}");
+                paths(v, &format!("{p}."), out);
+                out.push(p);
+            }
+        }
+    }
+
+    #[test]
+    fn the_printed_default_stack_loads_back_unchanged_and_names_every_field() {
+        let parsed = StackConfig::parse(DEFAULT_STACK_RON, "default.ron").unwrap();
+        assert_eq!(parsed, StackConfig::default());
+        // Every field is written out (a field left out would load as its default and
+        // pass the equality above unseen).
+        let (mut written, mut all) = (Vec::new(), Vec::new());
+        paths(&ron::from_str::<ron::Value>(DEFAULT_STACK_RON).unwrap(), "", &mut written);
+        paths(&ron::from_str::<ron::Value>(&default_stack_plain()).unwrap(), "", &mut all);
+        written.sort();
+        all.sort();
+        assert_eq!(written, all);
+        assert!(DEFAULT_STACK_RON.matches("//").count() > 30, "the fields are commented");
+    }
+}

@@ -53,6 +53,7 @@ fn main() -> ExitCode {
             radius,
             no_wall_cost,
         }) => commands::plan(&map, from, to, radius, no_wall_cost),
+        Some(Command::Config { plain }) => commands::config(plain),
         Some(Command::AstarTest { dir, repeats }) => commands::astar_test(&dir, repeats),
         Some(Command::Replay(args)) => commands::replay_log(args),
         Some(Command::Robot(args)) => commands::robot(args),

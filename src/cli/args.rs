@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 /// botlab: mapping, particle-filter SLAM, planning, exploration and control for the MBot.
 #[derive(Parser, Debug)]
-#[command(version, about)]
+#[command(version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("BOTLAB_COMMIT"), ")"), about)]
 pub struct Cli {
     #[command(subcommand)]
     /// The subcommand (default: `run` on the embedded scenario).
@@ -38,10 +38,10 @@ pub enum Command {
         #[arg(long)]
         seed: Option<u64>,
         /// Replaces the particle count.
-        #[arg(long)]
+        #[arg(long, value_parser = at_least_one)]
         particles: Option<usize>,
         /// Worker threads for the data-parallel stages (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_parser = at_least_one)]
         threads: Option<usize>,
         /// Model set.
         #[arg(long, value_enum, default_value_t)]
@@ -70,7 +70,7 @@ pub enum Command {
         #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
         to: (f64, f64),
         /// Robot radius in metres (cells closer to an obstacle are refused).
-        #[arg(long, default_value_t = 0.1)]
+        #[arg(long, default_value_t = 0.1, value_parser = positive_metres)]
         radius: f64,
         /// Shortest path only: no cost for passing close to walls.
         #[arg(long)]
@@ -108,13 +108,20 @@ pub enum Command {
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         time_offset: f64,
     },
+    /// Prints the complete default stack configuration (the `stack:` part of a scenario,
+    /// or a `--stack` file) as commented RON that loads back unchanged.
+    Config {
+        /// Without the comments.
+        #[arg(long)]
+        plain: bool,
+    },
     /// Runs the course's A* test suite found in DIR (empty, filled, narrow, wide, convex
     /// with convex_poses_fixed.txt, maze); exits non-zero unless every map passes.
     AstarTest {
         /// The folder of the suite's .map and _poses.txt files.
         dir: PathBuf,
         /// Times each query this many times (the timings are per call).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = at_least_one)]
         repeats: usize,
     },
 }
@@ -159,11 +166,12 @@ pub struct ReplayArgs {
     /// A course .map to localize on (localization) or to continue (slam).
     #[arg(long)]
     pub map: Option<PathBuf>,
-    /// Channel of known poses for mapping mode.
-    #[arg(long, default_value = "TRUE_POSE")]
-    pub poses: String,
-    /// Particle count.
+    /// Channel of known poses for mapping mode (default TRUE_POSE when the log has it;
+    /// a channel named here and absent from the log is an error).
     #[arg(long)]
+    pub poses: Option<String>,
+    /// Particle count.
+    #[arg(long, value_parser = at_least_one)]
     pub particles: Option<usize>,
     /// Seed (default: the recording's, or 1).
     #[arg(long)]
@@ -195,7 +203,7 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub stack: Option<PathBuf>,
     /// Worker threads.
-    #[arg(long)]
+    #[arg(long, value_parser = at_least_one)]
     pub threads: Option<usize>,
     /// No progress bar.
     #[arg(long)]
@@ -231,7 +239,7 @@ pub struct RobotArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Stop after this many seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = positive_seconds)]
     pub duration: Option<f64>,
 }
 
@@ -244,3 +252,30 @@ pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
     Ok((p(x)?, p(y)?))
 }
 
+
+/// A count flag: a whole number of at least 1 (`--particles 0` is refused at the flag).
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err("must be at least 1".into()),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}
+
+fn positive(s: &str, unit: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err(format!("must be a finite number of {unit} > 0")),
+        Err(e) => Err(format!("not a number: {e}")),
+    }
+}
+
+/// A length flag, metres, finite and > 0.
+pub fn positive_metres(s: &str) -> Result<f64, String> {
+    positive(s, "metres")
+}
+
+/// A duration flag, seconds, finite and > 0.
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
+    positive(s, "seconds")
+}

@@ -10,7 +10,7 @@ use super::args::{Models, ModeArg, ReplayArgs, RobotArgs, RobotTaskArg};
 use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
-use crate::mapping::map_file::read_map;
+use crate::mapping::map_io::read_any_map;
 use crate::output::report::{RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
@@ -84,13 +84,23 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
             reference_offset_s: args.reference_offset,
         },
     )?;
-    for d in &log.stream.damage {
-        eprintln!("warning: {d}");
+    for w in log.stream.damage.iter().chain(&log.warnings) {
+        eprintln!("warning: {w}");
     }
-    let base = match &args.stack {
+    if !args.quiet {
+        eprintln!("{}", log.counts.summary());
+    }
+    let chosen = args.stack.is_some() || log.stack.is_some() || args.map.is_some();
+    let mut base = match &args.stack {
         Some(p) => StackConfig::load(p)?,
         None => log.stack.clone().unwrap_or_default(),
     };
+    // The defaults' 10 m map is the course arena's: a larger log grows it (a stack
+    // file, a recording's own configuration or a given map is used as it is).
+    if !chosen && let Some((map, why)) = log.fit_map(&base.map) {
+        eprintln!("note: {why}");
+        base.map = map;
+    }
     let stack = StackOverrides {
         report_models: args.models.report(),
         mode: Some(args.mode.into()),
@@ -99,7 +109,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
     .apply(base);
     stack.validate().map_err(anyhow::Error::msg)?;
     let map = match &args.map {
-        Some(p) => Some(read_map(p)?),
+        Some(p) => Some(read_any_map(p).map_err(anyhow::Error::msg)?),
         None if args.mode == ModeArg::Localization => {
             anyhow::bail!("--mode localization needs --map FILE")
         }
@@ -120,7 +130,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         progress: !args.quiet,
         start: log.start,
     };
-    let m = replay(&args.log, log.stream, &opts)?;
+    let m = replay(&args.log, log, &opts)?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
     Ok(ExitCode::SUCCESS)
@@ -135,7 +145,12 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/robot"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let log = args.log.unwrap_or_else(|| out.join("robot.log"));
-    let map = args.map.as_deref().map(read_map).transpose()?;
+    let map = args
+        .map
+        .as_deref()
+        .map(read_any_map)
+        .transpose()
+        .map_err(anyhow::Error::msg)?;
     let shared = Shared::default();
     // Ctrl-C and SIGTERM only raise the stop flag: the run loop and the serial threads
     // then stop the robot, close the log, and the program exits normally.
@@ -193,7 +208,26 @@ pub fn relations(trajectory: &Path, relations: &Path, time_offset: f64) -> Resul
     let track = crate::output::tum::read_tum(trajectory).map_err(anyhow::Error::msg)?;
     let rel = read_relations(relations)?;
     let score = score_relations(&rel, &track, time_offset, MATCH_TOLERANCE_S);
-    println!("{}: {score}", trajectory.display());
+    if score.count == 0 {
+        // A mean over nothing is no score: say why none matched.
+        let span = |ts: &mut dyn Iterator<Item = f64>| {
+            ts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| (a.min(t), b.max(t)))
+        };
+        let (t0, t1) = span(&mut track.iter().map(|p| p.t + time_offset));
+        let (r0, r1) = span(&mut rel.iter().flat_map(|r| [r.t1, r.t2]));
+        anyhow::bail!(
+            "{}: no relation of {} matched the trajectory: its {} poses span {t0:.3}-{t1:.3} s after --time-offset {time_offset}, the {} relations {r0:.3}-{r1:.3} s (within {MATCH_TOLERANCE_S} s of a pose at both ends; the Intel lab's relations need --time-offset 976052857.337 on its slam.tum)",
+            trajectory.display(),
+            relations.display(),
+            track.len(),
+            rel.len()
+        );
+    }
+    println!(
+        "{}: {score} (against {}, poses matched within {MATCH_TOLERANCE_S} s)",
+        trajectory.display(),
+        relations.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
@@ -208,7 +242,7 @@ pub fn plan(
     use crate::planning::astar::{AstarConfig, plan};
     use crate::planning::obstacle_distance::ObstacleDistanceGrid;
     use crate::planning::simplify::simplify;
-    let grid = read_map(map)?;
+    let grid = read_any_map(map).map_err(anyhow::Error::msg)?;
     let mut cfg = AstarConfig {
         robot_radius_m: radius,
         ..Default::default()
@@ -222,8 +256,10 @@ pub fn plan(
     let distances = ObstacleDistanceGrid::new(&grid);
     match plan(&distances, from, to, &cfg) {
         Ok(path) => {
+            // To the millimetre: the grid's cells are centimetres, and binary fractions
+            // such as 0.9750000000000002 say nothing more.
             for (x, y) in simplify(&distances, radius, &path) {
-                println!("{x} {y}");
+                println!("{x:.3} {y:.3}");
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -250,4 +286,15 @@ pub fn astar_test(dir: &Path, repeats: usize) -> Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// `botlab config`: the default stack, commented (`assets/stacks/default.ron`, checked
+/// against the defaults by a test) or plain.
+pub fn config(plain: bool) -> Result<ExitCode> {
+    if plain {
+        print!("{}", crate::config::default_stack_plain());
+    } else {
+        print!("{}", crate::config::DEFAULT_STACK_RON);
+    }
+    Ok(ExitCode::SUCCESS)
 }

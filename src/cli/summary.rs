@@ -1,11 +1,20 @@
 //! What the commands print when a run ends: the figures of [`Metrics`], the same way
 //! for a simulated run and a replay, and the robot's link report.
 
+use crate::core::Mode;
 use crate::output::report::{Metrics, Source};
 use crate::run::robot::RobotReport;
 
-/// Prints the summary of a simulated run or a replay.
+/// Prints the summary of a simulated run or a replay: what ran, the pose errors and
+/// what they are scored against, the filter's states, the exploration.
 pub fn print_metrics(m: &Metrics) {
+    let task = match m.exploration_state {
+        Some(state) => format!("exploration {state:?}"),
+        None => format!(
+            "task {:?} ({}/{} waypoints)",
+            m.mission_status, m.waypoints_reached, m.waypoints_total
+        ),
+    };
     match m.source {
         Source::Replay => println!(
             "{}: {:?}, {} scans in {:.1} s of log, replayed in {:.2} s ({} skipped, {} short)",
@@ -18,47 +27,59 @@ pub fn print_metrics(m: &Metrics) {
             m.short_scans.unwrap_or(0)
         ),
         _ => println!(
-            "{}: {} steps ({:.1} s simulated) in {:.2} s; task {:?} ({}/{} waypoints), {} collisions",
+            "{}: {} steps ({:.1} s simulated) in {:.2} s; {task}, {} collisions",
             m.name,
             m.steps,
             m.sim_time_s,
             m.wall_time_s,
-            m.mission_status,
-            m.waypoints_reached,
-            m.waypoints_total,
             m.collisions.unwrap_or(0)
         ),
     }
-    if let (Some(mean), Some(max), Some(om), Some(ox)) = (
-        m.pose_error_mean_m,
-        m.pose_error_max_m,
-        m.odometry_error_mean_m,
-        m.odometry_error_max_m,
-    ) {
-        match m.source {
-            Source::Replay => println!(
-                "pose error against TRUE_POSE: mean {mean:.4} m, max {max:.4} m; odometry: mean {om:.4} m, max {ox:.4} m"
-            ),
-            _ => println!(
-                "pose error: mean {mean:.4} m, max {max:.4} m, std {:.4} m, heading {:.2} deg; odometry: mean {om:.4} m, max {ox:.4} m",
-                m.pose_error_std_m.unwrap_or(f64::NAN),
-                m.heading_error_mean_deg.unwrap_or(f64::NAN),
-            ),
+    match (&m.scored_against, m.pose_error_mean_m, m.pose_error_max_m) {
+        (Some(against), Some(mean), Some(max)) => {
+            let std = m.pose_error_std_m.unwrap_or(f64::NAN);
+            let heading = m.heading_error_mean_deg.unwrap_or(f64::NAN);
+            println!(
+                "pose error against {against}: mean {mean:.4} m, max {max:.4} m, std {std:.4} m, heading {heading:.2} deg; odometry: mean {:.4} m, max {:.4} m",
+                m.odometry_error_mean_m.unwrap_or(f64::NAN),
+                m.odometry_error_max_m.unwrap_or(f64::NAN)
+            );
+            if let Some(a) = &m.aligned_first_pose {
+                println!(
+                    "the estimate starts in its own frame ({:.3} m, {:.1} deg from {against} at its first time); after aligning the first pose: mean {:.4} m, max {:.4} m; odometry: mean {:.4} m, max {:.4} m",
+                    a.first_pose_offset_m,
+                    a.first_pose_offset_deg,
+                    a.pose_error_mean_m,
+                    a.pose_error_max_m,
+                    a.odometry_error_mean_m,
+                    a.odometry_error_max_m
+                );
+            }
+            if let Some(r) = &m.retimed_reference {
+                println!(
+                    "against {against} re-timed to its even rate: mean {:.4} m, max {:.4} m; odometry: mean {:.4} m, max {:.4} m",
+                    r.pose_error_mean_m,
+                    r.pose_error_max_m,
+                    r.odometry_error_mean_m,
+                    r.odometry_error_max_m
+                );
+            }
         }
+        _ => println!(
+            "pose error: not scored ({})",
+            m.not_scored.as_deref().unwrap_or("no reference")
+        ),
     }
-    if let Some(r) = &m.retimed_reference {
-        println!(
-            "against TRUE_POSE re-timed to its even rate: mean {:.4} m, max {:.4} m; odometry: mean {:.4} m, max {:.4} m",
-            r.pose_error_mean_m,
-            r.pose_error_max_m,
-            r.odometry_error_mean_m,
-            r.odometry_error_max_m
-        );
-    }
-    if m.source != Source::Replay {
+    if m.mode == Mode::Localization {
         let l = &m.localization;
+        let share = |n: usize| 100.0 * n as f64 / l.scans_weighed.max(1) as f64;
         println!(
-            "localization: converged at {:?} s, lost at {:?} s, {} particles injected, particles {}..{}, fit mean {:.3}",
+            "localization: Lost on {} of {} scans ({:.1} %), Searching on {} ({:.1} %); converged at {:?} s, lost at {:?} s; {} particles injected, particles {}..{}, fit mean {:.3}",
+            l.scans_lost,
+            l.scans_weighed,
+            share(l.scans_lost),
+            l.scans_searching,
+            share(l.scans_searching),
             l.converged_at_s,
             l.lost_at_s,
             l.injected_particles,

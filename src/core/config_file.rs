@@ -30,12 +30,12 @@ pub fn require_non_negative(fields: &[(&str, f64)]) -> Result<(), String> {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{file}: {source}")]
+    #[error("{file}: {err}")]
     Io {
         /// The file.
         file: String,
         /// What failed.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// RON syntax, an unknown or missing field, a wrong type.
     #[error("{file}:{line}:{col}: {message}")]
@@ -65,7 +65,7 @@ pub enum ConfigError {
 pub fn read_config_text(path: &Path) -> Result<String, ConfigError> {
     super::text_file::read_to_string(path).map_err(|source| ConfigError::Io {
         file: path.display().to_string(),
-        source,
+        err: source,
     })
 }
 

@@ -56,7 +56,6 @@ pub enum SuiteError {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
         err: std::io::Error,
     },
     /// A poses file is malformed.

@@ -24,7 +24,6 @@ pub enum MovingAiError {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
         err: std::io::Error,
     },
     /// The text is malformed.

@@ -16,12 +16,12 @@ use crate::lcm::log::{
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
     /// The file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {err}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// An event was refused by [`LogWriter`] (it could not be read back).
     #[error("cannot log event on channel {channel:?}: {reason}")]
@@ -51,7 +51,7 @@ impl LogFile {
         let path = path.as_ref().to_path_buf();
         match std::fs::read(&path) {
             Ok(bytes) => Ok(Self { path, bytes }),
-            Err(source) => Err(LogError::Io { path, source }),
+            Err(source) => Err(LogError::Io { path, err: source }),
         }
     }
 
@@ -85,7 +85,7 @@ impl LogWriter<std::io::BufWriter<std::fs::File>> {
             .map(|f| Self::new(std::io::BufWriter::new(f), 0))
             .map_err(|source| LogError::Io {
                 path: path.to_path_buf(),
-                source,
+                err: source,
             })
     }
 }

@@ -35,7 +35,6 @@ pub enum MapFileError {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
         err: io::Error,
     },
     /// The text is not a valid map.

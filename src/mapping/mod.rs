@@ -7,6 +7,7 @@ pub mod distance_grid;
 pub mod grid;
 pub mod log_odds;
 pub mod map_file;
+pub mod map_io;
 pub mod ray_march;
 pub mod raycast;
 pub mod ros_map;

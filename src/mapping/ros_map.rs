@@ -50,7 +50,6 @@ pub enum RosMapError {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
         err: io::Error,
     },
     /// A YAML line holds a bad value.

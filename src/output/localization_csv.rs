@@ -22,8 +22,14 @@ pub struct LocalizationMetrics {
     pub converged_at_s: Vec<f64>,
     /// Times the filter declared itself lost, s.
     pub lost_at_s: Vec<f64>,
+    /// Scans weighed.
+    pub scans_weighed: usize,
     /// Scans weighed while not Tracking.
     pub scans_not_tracking: usize,
+    /// Scans weighed while Lost.
+    pub scans_lost: usize,
+    /// Scans weighed while Searching (a global start not converged yet).
+    pub scans_searching: usize,
     /// Particles injected by augmented MCL.
     pub injected_particles: u64,
     /// Scans at whose resampling particles were injected.
@@ -80,9 +86,18 @@ pub fn summarize(
     LocalizationMetrics {
         converged_at_s: health.converged_at_s.clone(),
         lost_at_s: health.lost_at_s.clone(),
+        scans_weighed: rows.len(),
         scans_not_tracking: rows
             .iter()
             .filter(|q| q.state != LocalizationState::Tracking)
+            .count(),
+        scans_lost: rows
+            .iter()
+            .filter(|q| q.state == LocalizationState::Lost)
+            .count(),
+        scans_searching: rows
+            .iter()
+            .filter(|q| q.state == LocalizationState::Searching)
             .count(),
         injected_particles: health.injected_total,
         injection_scans: rows.iter().filter(|q| q.injected > 0).count(),
@@ -172,6 +187,7 @@ mod tests {
         let truth = [at(0.0, 0.0), at(1.0, 0.0)];
         let m = summarize(&FilterHealth::default(), &rows, &estimates, &truth);
         assert_eq!(m.scans_not_tracking, 1);
+        assert_eq!((m.scans_weighed, m.scans_lost, m.scans_searching), (rows.len(), 1, 0));
         assert_eq!(m.injection_scans, 1);
         assert!((m.tracking_error_mean_m.unwrap() - 0.02).abs() < 1e-12);
         assert!((m.neff_fraction_mean - 0.5).abs() < 1e-12);

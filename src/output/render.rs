@@ -59,7 +59,6 @@ pub enum RenderError {
         /// Image height in pixels.
         height: usize,
         /// What the encoder said.
-        #[source]
         err: png::EncodingError,
     },
     /// The image is too large for PNG (more than `u32::MAX` pixels a side).
@@ -76,7 +75,6 @@ pub enum RenderError {
         /// The file.
         path: PathBuf,
         /// What the operating system said.
-        #[source]
         err: io::Error,
     },
 }

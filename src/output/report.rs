@@ -23,6 +23,7 @@ use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
+use crate::replay::open::RecordCounts;
 use crate::sim::faults::FaultStats;
 use crate::sim::plugin::SimState;
 
@@ -50,9 +51,60 @@ pub struct RetimedScore {
     pub odometry_error_max_m: f64,
 }
 
+/// Pose errors against the reference moved into the estimate's frame: the estimate
+/// starts in its own frame (a replay starts at the log's first odometry pose) and the
+/// reference in another (the motion capture's), so the reference is aligned on the
+/// estimate's first pose: `ref'(t) = est(t0) ⊕ (ref(t0)⁻¹ ⊕ ref(t))`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct AlignedScore {
+    /// How far the reference's first pose was from the estimate's, m.
+    pub first_pose_offset_m: f64,
+    /// The heading difference there, degrees.
+    pub first_pose_offset_deg: f64,
+    /// Mean position error of the estimate against the aligned reference, m.
+    pub pose_error_mean_m: f64,
+    /// Largest position error, m.
+    pub pose_error_max_m: f64,
+    /// Mean dead-reckoning error against the aligned reference, m.
+    pub odometry_error_mean_m: f64,
+    /// Largest dead-reckoning error, m.
+    pub odometry_error_max_m: f64,
+}
+
+/// Frames whose first poses differ by more than this are told apart (m, rad).
+const SAME_FRAME_M: f64 = 0.05;
+const SAME_FRAME_RAD: f64 = 0.035;
+
+/// The reference aligned on the estimate's first pose, with the offset found, when
+/// the two start in different frames (`None` when they agree, or cannot be compared).
+fn aligned_reference(
+    estimates: &[StampedPose],
+    reference: &[StampedPose],
+) -> Option<(f64, f64, Vec<StampedPose>)> {
+    let first = estimates.first()?;
+    let ref0 = interpolate_track(reference, first.t)
+        .or_else(|| (reference.first()?.t > first.t).then(|| reference[0].pose))?;
+    let (dm, dth) = (
+        first.pose.distance(&ref0),
+        crate::geometry::wrap_angle(first.pose.theta - ref0.theta).abs(),
+    );
+    if dm <= SAME_FRAME_M && dth <= SAME_FRAME_RAD {
+        return None;
+    }
+    let aligned = (reference.iter())
+        .map(|p| StampedPose {
+            t: p.t,
+            pose: first.pose.compose(&ref0.relative(&p.pose)),
+        })
+        .collect();
+    Some((dm, dth.to_degrees(), aligned))
+}
+
 /// What a log's reader reported (replay only).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct LogFacts {
+    /// Records read, used and skipped, and why.
+    pub records: RecordCounts,
     /// Scans of 100 beams or fewer, not used.
     pub short_scans: usize,
     /// Events of other channels, by channel.
@@ -93,6 +145,9 @@ pub struct RunFacts {
     pub log: Option<LogFacts>,
     /// The simulator was given faults (their figures go into the metrics).
     pub with_faults: bool,
+    /// What the reference poses are, for the summary (`TRUE_POSE`, "the simulator's
+    /// truth", "the log's corrected laser poses").
+    pub reference: String,
 }
 
 impl RunFacts {
@@ -114,6 +169,7 @@ impl RunFacts {
             retimed_reference: None,
             log: None,
             with_faults: false,
+            reference: "the reference".into(),
         }
     }
 }
@@ -131,6 +187,12 @@ pub struct Metrics {
     pub seed: u64,
     /// Particle count at the end (0 in mapping mode).
     pub particles: usize,
+    /// What the pose errors are scored against (`null` fields below when there is
+    /// nothing to score against, or in mapping mode, whose estimate is its input).
+    pub scored_against: Option<String>,
+    /// Why the pose errors are `null`, when they are.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_scored: Option<String>,
     /// Mean position error of the estimate against the reference, m.
     pub pose_error_mean_m: Option<f64>,
     /// Largest position error, m.
@@ -147,6 +209,11 @@ pub struct Metrics {
     /// (`replay::retime`: the drive-square motion capture arrives in bursts).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub retimed_reference: Option<RetimedScore>,
+    /// The same scores after aligning the reference on the estimate's first pose, when
+    /// the two start in different frames (the raw scores above then measure the frames'
+    /// offset, not the estimate).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aligned_first_pose: Option<AlignedScore>,
     /// Ticks run.
     pub steps: u64,
     /// Time the run stands for, s.
@@ -196,6 +263,9 @@ pub struct Metrics {
     /// Damaged regions of the log (replay only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damage: Option<Vec<String>>,
+    /// The log's records read, used and skipped, and why (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub records: Option<RecordCounts>,
 }
 
 /// Interpolates `track` at the times of `at` (skipping times outside it).
@@ -209,11 +279,37 @@ pub fn resample_track(track: &[StampedPose], at: &[StampedPose]) -> Vec<StampedP
 pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
     let w = app.world();
     let record = w.resource::<RunRecord>();
-    let has_truth = !record.truth.is_empty();
+    let not_scored = if facts.mode == Mode::Mapping {
+        Some("mapping mode: the estimate is the known poses, its own input".to_string())
+    } else if record.truth.is_empty() {
+        Some("no reference poses".to_string())
+    } else if record.estimates.is_empty() {
+        Some("no estimate".to_string())
+    } else {
+        None
+    };
+    let scored = not_scored.is_none();
     let odometry_at_estimates = resample_track(&record.odometry, &record.estimates);
-    let slam = has_truth.then(|| error_stats(&record.estimates, &record.truth));
-    let odom = has_truth.then(|| error_stats(&odometry_at_estimates, &record.truth));
-    let retimed_reference = facts.retimed_reference.as_ref().map(|truth| {
+    let slam = scored.then(|| error_stats(&record.estimates, &record.truth));
+    let odom = scored.then(|| error_stats(&odometry_at_estimates, &record.truth));
+    let aligned_first_pose = scored
+        .then(|| aligned_reference(&record.estimates, &record.truth))
+        .flatten()
+        .map(|(dm, ddeg, truth)| {
+            let (s, o) = (
+                error_stats(&record.estimates, &truth),
+                error_stats(&odometry_at_estimates, &truth),
+            );
+            AlignedScore {
+                first_pose_offset_m: dm,
+                first_pose_offset_deg: ddeg,
+                pose_error_mean_m: s.mean_m,
+                pose_error_max_m: s.max_m,
+                odometry_error_mean_m: o.mean_m,
+                odometry_error_max_m: o.max_m,
+            }
+        });
+    let retimed_reference = facts.retimed_reference.as_ref().filter(|_| scored).map(|truth| {
         let (s, o) = (
             error_stats(&record.estimates, truth),
             error_stats(&odometry_at_estimates, truth),
@@ -237,6 +333,8 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         mode: facts.mode,
         seed: facts.seed,
         particles: w.get_resource::<ParticleSet>().map_or(0, |p| p.0.len()),
+        scored_against: scored.then(|| facts.reference.clone()),
+        not_scored,
         pose_error_mean_m: slam.map(|s| s.mean_m),
         pose_error_max_m: slam.map(|s| s.max_m),
         pose_error_std_m: slam.map(|s| s.std_m),
@@ -244,6 +342,7 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         odometry_error_mean_m: odom.map(|s| s.mean_m),
         odometry_error_max_m: odom.map(|s| s.max_m),
         retimed_reference,
+        aligned_first_pose,
         steps: facts.ticks,
         sim_time_s: facts.sim_time_s,
         wall_time_s: facts.wall_time_s,
@@ -272,7 +371,8 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
             .map(|s| s.sim.fault_stats().clone()),
         short_scans: log.as_ref().map(|l| l.short_scans),
         skipped_channels: log.as_ref().map(|l| l.skipped_channels.clone()),
-        damage: log.map(|l| l.damage),
+        damage: log.as_ref().map(|l| l.damage.clone()),
+        records: log.map(|l| l.records),
     }
 }
 

@@ -150,12 +150,12 @@ impl CarmenLog {
 #[derive(Debug, thiserror::Error)]
 pub enum TextFileError {
     /// The file could not be read (or is not UTF-8).
-    #[error("{file}: {source}")]
+    #[error("{file}: {err}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// A line is malformed.
     #[error("{file}:{line}: {message}")]
@@ -178,7 +178,7 @@ pub fn read_text_file<T>(
     let file = path.display().to_string();
     match crate::core::text_file::read_to_string(path) {
         Ok(text) => parse(&text, &file),
-        Err(source) => Err(TextFileError::Io { file, source }),
+        Err(source) => Err(TextFileError::Io { file, err: source }),
     }
 }
 

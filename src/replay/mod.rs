@@ -4,6 +4,7 @@
 pub mod carmen;
 mod carmen_lines;
 pub mod carmen_stream;
+pub mod carmen_times;
 pub mod open;
 pub mod plugin;
 pub mod recording;

@@ -1,18 +1,24 @@
-//! Opening a log for replay: its format told from its name and first bytes, read into a
+//! Opening a log for replay: its format told from its content, read into a
 //! [`SensorStream`], with what the log itself says of the run (a RON recording's start,
-//! seed and stack configuration).
+//! seed and stack configuration) and the counts of records read, used and skipped.
+//!
+//! A file that is none of the formats is refused, naming what was expected; so is a
+//! pose channel asked for that the log does not have.
 
+use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use super::carmen::read_carmen;
+use super::carmen::{CarmenLog, read_carmen};
+use super::carmen_times::derive_quantised_times;
 use super::carmen_stream::{carmen_stream, sorted_laser_poses};
 use super::recording::read_recording;
 use super::stream::{ScanTiming, SensorStream};
 use super::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};
 use crate::config::StackConfig;
+use crate::mapping::config::MapConfig;
 use crate::geometry::Pose2;
 use crate::lcm::log::SYNC_BYTES;
 
@@ -30,8 +36,9 @@ pub enum LogFormat {
 /// How to read a log.
 #[derive(Clone, Debug, Default)]
 pub struct LogOptions {
-    /// LCM logs: the channel of reference (and mapping mode's known) poses.
-    pub poses_channel: String,
+    /// LCM logs: the channel of mapping mode's known poses (`None`: TRUE_POSE when
+    /// the log has it). A channel asked for and absent is an error.
+    pub poses_channel: Option<String>,
     /// LCM logs: scan time corrections.
     pub timing: ScanTiming,
     /// CARMEN logs: replace the odometry by the laser poses plus seeded drift.
@@ -53,23 +60,76 @@ pub struct OpenedLog {
     pub seed: Option<u64>,
     /// The stack configuration of the run, when the log says (recordings).
     pub stack: Option<StackConfig>,
+    /// Records read, used and skipped.
+    pub counts: RecordCounts,
+    /// What the reader noticed and worked around (printed as warnings).
+    pub warnings: Vec<String>,
 }
 
-/// Tells the format by the extension (`.ron`) or the first bytes (LCM's sync word).
-pub fn log_format(path: &Path) -> Result<LogFormat> {
-    if path.extension().is_some_and(|e| e == "ron") {
-        return Ok(LogFormat::Recording);
+/// The records of a log: how many of each kind were read, how many are used, and how
+/// many were skipped and why.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RecordCounts {
+    /// Records read, by kind (`scans`, `odometry`, `reference poses`, a channel, a CARMEN
+    /// line type).
+    pub read: BTreeMap<String, usize>,
+    /// Records the replay uses, by kind.
+    pub used: BTreeMap<String, usize>,
+    /// Records skipped, by reason.
+    pub skipped: BTreeMap<String, usize>,
+}
+
+impl RecordCounts {
+    fn add(map: &mut BTreeMap<String, usize>, key: &str, n: usize) {
+        if n > 0 {
+            *map.entry(key.to_string()).or_default() += n;
+        }
     }
-    let mut head = [0u8; 4];
-    let mut f = std::fs::File::open(path).with_context(|| format!("{}", path.display()))?;
+
+    /// One line: `read ...; used ...; skipped ...`.
+    pub fn summary(&self) -> String {
+        let list = |m: &BTreeMap<String, usize>| {
+            if m.is_empty() {
+                "none".to_string()
+            } else {
+                m.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", ")
+            }
+        };
+        format!(
+            "records read: {}; used: {}; skipped: {}",
+            list(&self.read),
+            list(&self.used),
+            list(&self.skipped)
+        )
+    }
+}
+
+/// What `botlab replay` reads, for messages.
+const EXPECTED: &str = "an LCM event log (starting with the sync word 0xEDA1DA01), a RON recording of `botlab run --record` (`(name: ..., events: [...])`), or a CARMEN text log (FLASER, RAWLASER, ROBOTLASER or ODOM lines)";
+
+/// Tells the format by the content: LCM's sync word, a RON recording's opening
+/// (`(` then `name:`), else a CARMEN log (whose reader then has to find its lines).
+pub fn log_format(path: &Path) -> Result<LogFormat> {
+    let mut head = [0u8; 256];
+    let mut f = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let n = f
         .read(&mut head)
-        .with_context(|| format!("{}", path.display()))?;
-    Ok(if n == 4 && head == SYNC_BYTES {
-        LogFormat::Lcm
-    } else {
-        LogFormat::Carmen
-    })
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let head = &head[..n];
+    if head.starts_with(&SYNC_BYTES) {
+        return Ok(LogFormat::Lcm);
+    }
+    let text = String::from_utf8_lossy(head);
+    let code = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    if code.starts_with('(') && code[1..].trim_start().starts_with("name") {
+        return Ok(LogFormat::Recording);
+    }
+    Ok(LogFormat::Carmen)
 }
 
 /// Reads the log at `path`.
@@ -78,28 +138,28 @@ pub fn open_log(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     let mut log = match format {
         LogFormat::Recording => {
             let rec = read_recording(path)?;
+            let stream = rec.to_sensor_stream();
+            let mut counts = RecordCounts::default();
+            for (k, n) in [
+                ("scans", stream.scans.len()),
+                ("odometry", stream.odometry.len()),
+                ("reference poses", stream.truth.len()),
+            ] {
+                RecordCounts::add(&mut counts.read, k, n);
+                RecordCounts::add(&mut counts.used, k, n);
+            }
             OpenedLog {
                 format,
-                stream: rec.to_sensor_stream(),
+                stream,
                 start: Some(rec.start),
                 seed: Some(rec.seed),
                 stack: rec.stack,
+                counts,
+                warnings: Vec::new(),
             }
         }
-        LogFormat::Lcm => OpenedLog {
-            format,
-            stream: SensorStream::from_lcm(path, &opts.poses_channel, &opts.timing)?,
-            start: None,
-            seed: None,
-            stack: None,
-        },
-        LogFormat::Carmen => OpenedLog {
-            format,
-            stream: carmen_log_stream(path, opts.synthetic_odometry)?,
-            start: None,
-            seed: None,
-            stack: None,
-        },
+        LogFormat::Lcm => open_lcm(path, opts)?,
+        LogFormat::Carmen => open_carmen(path, opts.synthetic_odometry)?,
     };
     if opts.reference_offset_s != 0.0 {
         let dt = opts.reference_offset_s;
@@ -108,10 +168,71 @@ pub fn open_log(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     Ok(log)
 }
 
-/// A CARMEN log as a stream: its laser poses are the reference; the odometry is its
-/// ODOM lines, or, with `synthetic`, the laser poses plus seeded drift.
-fn carmen_log_stream(path: &Path, synthetic: Option<u64>) -> Result<SensorStream> {
-    let log = read_carmen(path)?;
+/// An LCM log: its stream, with the pose channel checked and the records counted.
+fn open_lcm(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
+    let poses = opts.poses_channel.as_deref().unwrap_or("TRUE_POSE");
+    let stream = SensorStream::from_lcm(path, poses, &opts.timing)?;
+    if let Some(asked) = &opts.poses_channel
+        && stream.known.is_empty()
+    {
+        let mut channels: Vec<&str> = stream.skipped_channels.keys().map(String::as_str).collect();
+        for (c, present) in [
+            ("LIDAR", !stream.scans.is_empty() || stream.short_scans > 0),
+            ("ODOMETRY", !stream.odometry.is_empty()),
+            ("TRUE_POSE", !stream.truth.is_empty()),
+        ] {
+            if present {
+                channels.push(c);
+            }
+        }
+        channels.sort_unstable();
+        anyhow::bail!(
+            "{}: --poses {asked}: the log has no pose messages on {asked} (its channels: {})",
+            path.display(),
+            channels.join(", ")
+        );
+    }
+    let mut counts = RecordCounts::default();
+    let s = &stream;
+    RecordCounts::add(&mut counts.read, "LIDAR", s.scans.len() + s.short_scans);
+    RecordCounts::add(&mut counts.read, "ODOMETRY", s.odometry.len());
+    RecordCounts::add(&mut counts.read, "TRUE_POSE", s.truth.len());
+    RecordCounts::add(&mut counts.used, "scans", s.scans.len());
+    RecordCounts::add(&mut counts.used, "odometry", s.odometry.len());
+    RecordCounts::add(&mut counts.used, "reference poses", s.truth.len());
+    RecordCounts::add(&mut counts.used, &format!("known poses ({poses})"), s.known.len());
+    RecordCounts::add(&mut counts.skipped, "LIDAR of 100 beams or fewer", s.short_scans);
+    for (channel, n) in &s.skipped_channels {
+        RecordCounts::add(&mut counts.read, channel, *n);
+        RecordCounts::add(&mut counts.skipped, &format!("{channel} (not used)"), *n);
+    }
+    Ok(OpenedLog {
+        format: LogFormat::Lcm,
+        stream,
+        start: None,
+        seed: None,
+        stack: None,
+        counts,
+        warnings: Vec::new(),
+    })
+}
+
+/// A CARMEN log: refused when it has no laser line; quantised stamps replaced by times
+/// derived from the file order (with a warning); its laser poses are the reference; the
+/// odometry is its ODOM lines, or, with `synthetic`, the laser poses plus seeded drift.
+fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
+    let mut log = read_carmen(path)?;
+    if log.lasers.is_empty() {
+        anyhow::bail!(
+            "{}: not a log botlab reads: expected {EXPECTED}; {}",
+            path.display(),
+            describe_non_carmen(&log)
+        );
+    }
+    let mut warnings = Vec::new();
+    if let Some(q) = derive_quantised_times(&mut log) {
+        warnings.push(format!("{}: {q}", path.display()));
+    }
     let odometry = synthetic.map(|seed| {
         synthesize_odometry(
             &sorted_laser_poses(&log),
@@ -119,5 +240,91 @@ fn carmen_log_stream(path: &Path, synthetic: Option<u64>) -> Result<SensorStream
             seed,
         )
     });
-    Ok(carmen_stream(&log, odometry.as_deref()).into_sensor_stream())
+    let cs = carmen_stream(&log, odometry.as_deref());
+    let mut counts = RecordCounts::default();
+    RecordCounts::add(&mut counts.read, "laser lines", log.lasers.len());
+    RecordCounts::add(&mut counts.read, "ODOM lines", log.odometry.len());
+    RecordCounts::add(&mut counts.read, "comment lines", log.comments);
+    for (kind, n) in &log.unknown {
+        RecordCounts::add(&mut counts.read, &format!("{kind} lines"), *n);
+        RecordCounts::add(&mut counts.skipped, &format!("{kind} lines (not used)"), *n);
+    }
+    RecordCounts::add(&mut counts.used, "scans", cs.scans.len());
+    RecordCounts::add(&mut counts.used, "reference poses (laser poses)", cs.laser_poses.len());
+    let odometry_kind = match synthetic {
+        Some(_) => "odometry (synthetic, from the laser poses)",
+        None => "odometry (ODOM lines at the scan times)",
+    };
+    RecordCounts::add(&mut counts.used, odometry_kind, cs.odometry.len());
+    RecordCounts::add(&mut counts.skipped, "laser lines repeating the one before", cs.duplicates);
+    let no_odometry = cs.scans.len() - cs.odometry.len().min(cs.scans.len());
+    RecordCounts::add(&mut counts.skipped, "scans without odometry at their time", no_odometry);
+    if cs.out_of_order > 0 {
+        warnings.push(format!(
+            "{}: {} laser lines are stamped earlier than the line before them (sorted by time)",
+            path.display(),
+            cs.out_of_order
+        ));
+    }
+    if cs.odometry.is_empty() {
+        anyhow::bail!(
+            "{}: no odometry at any scan's time (no ODOM lines; --synthetic-odometry SEED makes odometry from the laser poses)",
+            path.display()
+        );
+    }
+    Ok(OpenedLog {
+        format: LogFormat::Carmen,
+        stream: cs.into_sensor_stream(),
+        start: None,
+        seed: None,
+        stack: None,
+        counts,
+        warnings,
+    })
+}
+
+/// What a file that is not a CARMEN log holds instead, for the error.
+fn describe_non_carmen(log: &CarmenLog) -> String {
+    let mut kinds: Vec<(&String, &usize)> = log.unknown.iter().collect();
+    kinds.sort_by(|a, b| b.1.cmp(a.1));
+    match kinds.first() {
+        None => "the file has no records".into(),
+        Some(_) => format!(
+            "found no laser line, only {}",
+            kinds
+                .iter()
+                .take(3)
+                .map(|(k, n)| format!("{n} line(s) starting `{}`", k.chars().take(20).collect::<String>()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Map sizes are rounded up to this, m.
+const MAP_SIZE_STEP_M: f64 = 5.0;
+
+impl OpenedLog {
+    /// `map` grown, if it must be, so that the log fits: every odometry and reference
+    /// pose, plus the beams' reach (`insert.max_range_m`) and a metre, inside the square
+    /// centred on the origin. Returns the grown configuration and why, or `None` when
+    /// `map` already holds the log.
+    pub fn fit_map(&self, map: &MapConfig) -> Option<(MapConfig, String)> {
+        let s = &self.stream;
+        let reach = (s.odometry.iter().map(|o| o.pose))
+            .chain(s.truth.iter().map(|p| p.pose))
+            .map(|p| p.x.abs().max(p.y.abs()))
+            .filter(|r| r.is_finite())
+            .fold(0.0, f64::max);
+        let needed = 2.0 * (reach + map.insert.max_range_m + 1.0);
+        if needed <= map.size_m {
+            return None;
+        }
+        let size_m = (needed / MAP_SIZE_STEP_M).ceil() * MAP_SIZE_STEP_M;
+        let why = format!(
+            "map sized to the log: {size_m} m a side (its poses reach {reach:.1} m from the origin, the beams {} m further; --stack FILE sets it)",
+            map.insert.max_range_m
+        );
+        Some((MapConfig { size_m, ..*map }, why))
+    }
 }

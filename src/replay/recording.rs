@@ -79,12 +79,12 @@ impl RecordedEvent {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
     /// The file could not be read or written (or is not UTF-8).
-    #[error("{file}: {source}")]
+    #[error("{file}: {err}")]
     Io {
         /// The file.
         file: String,
         /// The cause.
-        source: std::io::Error,
+        err: std::io::Error,
     },
     /// The text is not a valid recording.
     #[error("{file}:{line}:{column}: {message}")]
@@ -178,7 +178,7 @@ pub fn write_recording(path: impl AsRef<Path>, rec: &Recording) -> Result<(), Re
         file: file.clone(),
         message,
     })?;
-    std::fs::write(path, text).map_err(|source| RecordingError::Io { file, source })
+    std::fs::write(path, text).map_err(|source| RecordingError::Io { file, err: source })
 }
 
 /// A recording's RON text (the layout of the module header).
@@ -227,7 +227,7 @@ pub fn read_recording(path: impl AsRef<Path>) -> Result<Recording, RecordingErro
     let file = path.display().to_string();
     let text = crate::core::text_file::read_to_string(path).map_err(|source| RecordingError::Io {
         file: file.clone(),
-        source,
+        err: source,
     })?;
     parse_recording(&text, &file)
 }

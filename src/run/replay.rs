@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
-use super::tick_loop::{Clock, StopWhen, progress_bar, run_loop};
+use super::tick_loop::{Clock, StopWhen, finish_bar, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::StackConfig;
 use crate::core::schedule::TICK_PERIOD_S;
@@ -16,6 +16,7 @@ use crate::geometry::Pose2;
 use crate::output::files::{write_outputs, write_slam_log};
 use crate::output::record::RunRecord;
 use crate::output::report::{LogFacts, Metrics, RunFacts, Source, collect_metrics, write_metrics};
+use crate::replay::open::{LogFormat, OpenedLog, RecordCounts};
 use crate::replay::plugin::ReplayPlugin;
 use crate::replay::retime::retime_bursts;
 use crate::replay::stream::SensorStream;
@@ -70,9 +71,59 @@ pub fn replay_tick_limit(stream: &SensorStream) -> u64 {
     (span / TICK_PERIOD_S).ceil() as u64 + stream.scans.len() as u64 + 2
 }
 
-/// Replays `stream` and writes the outputs; returns the metrics.
-pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<Metrics> {
+/// What a replay replays: the stream, what its reader counted, and what its reference
+/// poses are.
+#[derive(Clone, Debug)]
+pub struct ReplayInput {
+    /// The sensor stream.
+    pub stream: SensorStream,
+    /// Records read, used and skipped.
+    pub records: RecordCounts,
+    /// What the stream's reference poses are (for the summary and `metrics.json`).
+    pub reference: String,
+    /// Score also against the reference re-stamped at its sensor's even rate (a
+    /// motion capture stamped on arrival, in bursts).
+    pub retime_reference: bool,
+}
+
+impl From<SensorStream> for ReplayInput {
+    /// A course LCM stream: TRUE_POSE, re-timed too.
+    fn from(stream: SensorStream) -> Self {
+        Self {
+            stream,
+            records: RecordCounts::default(),
+            reference: "TRUE_POSE".into(),
+            retime_reference: true,
+        }
+    }
+}
+
+impl From<OpenedLog> for ReplayInput {
+    fn from(log: OpenedLog) -> Self {
+        let (reference, retime_reference) = match log.format {
+            LogFormat::Lcm => ("TRUE_POSE", true),
+            LogFormat::Carmen => ("the log's corrected laser poses", false),
+            LogFormat::Recording => ("the recorded truth", false),
+        };
+        Self {
+            stream: log.stream,
+            records: log.counts,
+            reference: reference.into(),
+            retime_reference,
+        }
+    }
+}
+
+/// Replays `input` and writes the outputs; returns the metrics.
+pub fn replay(log: &Path, input: impl Into<ReplayInput>, opts: &ReplayOptions) -> Result<Metrics> {
+    let ReplayInput {
+        stream,
+        records,
+        reference,
+        retime_reference,
+    } = input.into();
     let facts_log = LogFacts {
+        records,
         short_scans: stream.short_scans,
         skipped_channels: stream.skipped_channels.clone(),
         damage: stream.damage.clone(),
@@ -80,7 +131,8 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
     let max_ticks = replay_tick_limit(&stream);
     let setup = replay_setup(&stream, opts);
     let mut app = build_app(&setup, ReplayPlugin::new(stream), LogLevel::Warn);
-    let bar = progress_bar(opts.progress, "replay", max_ticks);
+    let label = log.file_name().map_or("replay".into(), |n| n.to_string_lossy().into_owned());
+    let bar = progress_bar(opts.progress, &label, max_ticks);
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
         source_finished: true,
@@ -92,14 +144,12 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
         }
         std::ops::ControlFlow::Continue(())
     });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    finish_bar(bar, report.ticks);
     write_outputs(&app, &opts.out_dir)
         .with_context(|| format!("writing outputs to {}", opts.out_dir.display()))?;
     write_slam_log(&app, &opts.out_dir.join("slam.log"))?;
     let truth = &app.world().resource::<RunRecord>().truth;
-    let retimed = (!truth.is_empty()).then(|| {
+    let retimed = (retime_reference && !truth.is_empty()).then(|| {
         let mut t = truth.clone();
         retime_bursts(&mut t, RETIME_WINDOW);
         t
@@ -111,6 +161,7 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
         longest_tick_ms: report.longest_tick_s * 1e3,
         retimed_reference: retimed,
         log: Some(facts_log),
+        reference,
         ..RunFacts::stepped(
             log.display().to_string(),
             Source::Replay,

@@ -3,8 +3,10 @@
 //!
 //! Loading names the file on every error: RON syntax errors and unknown or missing
 //! fields come with the line and column, value errors with the field path. Paths inside
-//! a scenario are relative to the scenario file; files shipped in `assets/` are also
-//! embedded in the binary, so the default scenario runs from anywhere.
+//! a scenario are relative to the scenario file (never to the working directory), and
+//! errors name the scenario, the field and the resolved path. The default scenario and
+//! the assets it and the shipped scenarios use are embedded in the binary, so `botlab
+//! run` works from any directory and after `cargo install`.
 
 use std::path::{Path, PathBuf};
 
@@ -21,9 +23,15 @@ use crate::sim::wheel_odometry::OdometryNoiseConfig;
 use crate::sim::world::AsciiWorld;
 use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 
-/// The files of `assets/`, embedded, looked up by file name when not found on disk.
-pub const EMBEDDED_ASSETS: &[(&str, &str)] =
-    &[("hex_arena.map", include_str!("../../assets/hex_arena.map"))];
+/// The files of `assets/` that the shipped scenarios use, embedded, by their path from
+/// the repository's root. Only the embedded default scenario reads them.
+pub const EMBEDDED_ASSETS: &[(&str, &str)] = &[
+    ("assets/hex_arena.map", include_str!("../../assets/hex_arena.map")),
+    ("assets/dungeon.map", include_str!("../../assets/dungeon.map")),
+];
+
+/// The name the embedded files go by in messages.
+const EMBEDDED: &str = "<embedded>";
 
 /// The default scenario (what `botlab run` with no file, and `cargo run`, execute).
 pub const DEFAULT_SCENARIO: (&str, &str) = (
@@ -83,6 +91,12 @@ pub struct Scenario {
     /// Directory the scenario was read from (paths resolve against it).
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// The file the scenario was read from, as named in errors.
+    #[serde(skip)]
+    pub file: String,
+    /// The scenario is the embedded default: its paths resolve among [`EMBEDDED_ASSETS`].
+    #[serde(skip)]
+    pub embedded: bool,
 }
 
 fn yes() -> bool {
@@ -102,6 +116,7 @@ impl Scenario {
     pub fn parse(text: &str, file: &str, base_dir: PathBuf) -> Result<Self, ConfigError> {
         let mut s: Scenario = parse_ron(text, file)?;
         s.base_dir = base_dir;
+        s.file = file.to_string();
         s.validate()
             .map_err(|(field, message)| ConfigError::Invalid {
                 file: file.to_string(),
@@ -113,12 +128,14 @@ impl Scenario {
 
     /// The embedded default scenario.
     pub fn default_scenario() -> Self {
-        Self::parse(
+        let mut s = Self::parse(
             DEFAULT_SCENARIO.1,
-            DEFAULT_SCENARIO.0,
+            &format!("{EMBEDDED}/{}", DEFAULT_SCENARIO.0),
             PathBuf::from("scenarios"),
         )
-        .expect("the embedded scenario is valid")
+        .expect("the embedded scenario is valid");
+        s.embedded = true;
+        s
     }
 
     fn validate(&self) -> Result<(), (String, String)> {
@@ -163,50 +180,72 @@ impl Scenario {
         Ok(())
     }
 
-    /// Resolves a path of the scenario: relative to its directory, else an embedded
-    /// asset of the same file name.
-    pub fn read_asset(&self, rel: &str) -> Result<(String, String), String> {
-        let p = self.base_dir.join(rel);
-        match crate::core::text_file::read_to_string(&p) {
-            Ok(t) => Ok((p.display().to_string(), t)),
-            Err(e) => {
-                let name = Path::new(rel)
-                    .file_name()
-                    .and_then(|n| n.to_str())
-                    .unwrap_or(rel);
-                EMBEDDED_ASSETS
-                    .iter()
-                    .find(|(n, _)| *n == name)
-                    .map(|(n, t)| (format!("<embedded>/{n}"), t.to_string()))
-                    .ok_or_else(|| format!("{}: {e}", p.display()))
-            }
+    /// Reads a file named in the scenario's `field`: relative to the scenario's
+    /// directory (the embedded table for the embedded default). Returns the resolved
+    /// name and the text; the error names the scenario, the field and the resolved path.
+    pub fn read_asset(&self, field: &str, rel: &str) -> Result<(String, String), String> {
+        let resolved = normalize(&self.base_dir.join(rel));
+        let fail = |why: String| format!("{}: {field}: {why}", self.file);
+        if self.embedded {
+            let key = resolved.to_string_lossy().replace('\\', "/");
+            return EMBEDDED_ASSETS
+                .iter()
+                .find(|(n, _)| *n == key)
+                .map(|(n, t)| (format!("{EMBEDDED}/{n}"), t.to_string()))
+                .ok_or_else(|| fail(format!("{EMBEDDED}/{key}: not an embedded file")));
         }
+        crate::core::text_file::read_to_string(&resolved)
+            .map(|t| (resolved.display().to_string(), t))
+            .map_err(|e| fail(format!("{}: {e}", resolved.display())))
     }
 
     /// The map the stack starts from (see [`Scenario::prior_map`]).
     pub fn prior_grid(&self) -> Result<Option<OccupancyGrid>, String> {
         match (&self.prior_map, self.stack.mode) {
-            (Some(rel), _) => self.read_map_asset(rel).map(Some),
+            (Some(rel), _) => self.read_map_asset("prior_map", rel).map(Some),
             (None, crate::core::Mode::Localization) => self.world_grid().map(Some),
             (None, _) => Ok(None),
         }
     }
 
-    fn read_map_asset(&self, rel: &str) -> Result<OccupancyGrid, String> {
-        let (name, text) = self.read_asset(rel)?;
+    fn read_map_asset(&self, field: &str, rel: &str) -> Result<OccupancyGrid, String> {
+        if !self.embedded {
+            // On disk any map format reads (a ROS YAML names its PGM beside it).
+            let resolved = normalize(&self.base_dir.join(rel));
+            return crate::mapping::map_io::read_any_map(&resolved)
+                .map_err(|e| format!("{}: {field}: {e}", self.file));
+        }
+        let (name, text) = self.read_asset(field, rel)?;
         crate::mapping::map_file::parse_map(&text, &name).map_err(|e| e.to_string())
     }
 
     /// The true world's grid.
     pub fn world_grid(&self) -> Result<OccupancyGrid, String> {
         match &self.world {
-            WorldSource::MapFile(rel) => self.read_map_asset(rel),
+            WorldSource::MapFile(rel) => self.read_map_asset("world", rel),
             WorldSource::Ascii(a) => a
                 .to_world()
                 .map(|w| w.grid)
                 .map_err(|e| format!("world: {e}")),
         }
     }
+}
+
+/// `p` with `.` and `a/..` removed, lexically (the embedded files have no directory
+/// to ask; on disk the result names the same file for the paths scenarios use).
+fn normalize(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
-use super::tick_loop::{Clock, StopWhen, progress_bar, run_loop};
+use super::tick_loop::{Clock, StopWhen, finish_bar, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
@@ -119,9 +119,7 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
         }
         std::ops::ControlFlow::Continue(())
     });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    finish_bar(bar, report.ticks);
     let seed = opts.seed.unwrap_or(scenario.seed);
     let config = effective_stack(scenario, opts);
     let facts = RunFacts {
@@ -130,6 +128,7 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
         wall_time_s: report.wall_time_s,
         longest_tick_ms: report.longest_tick_s * 1e3,
         with_faults: !scenario.faults.is_empty(),
+        reference: "the simulator's truth".into(),
         ..RunFacts::stepped(
             scenario.name.clone(),
             Source::Simulator,

@@ -202,3 +202,13 @@ pub fn progress_bar(show: bool, label: &str, total: u64) -> Option<indicatif::Pr
         b
     })
 }
+
+/// Ends a progress bar at 100 %: a run that ends early (its task done, its log used
+/// up) shows the ticks it took as the whole.
+pub fn finish_bar(bar: Option<indicatif::ProgressBar>, ticks: u64) {
+    if let Some(b) = bar {
+        b.set_length(ticks);
+        b.set_position(ticks);
+        b.finish();
+    }
+}
