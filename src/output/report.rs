@@ -23,7 +23,6 @@ use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
-use crate::replay::open::RecordCounts;
 use crate::sim::faults::FaultStats;
 use crate::sim::plugin::SimState;
 
@@ -98,6 +97,45 @@ fn aligned_reference(
         })
         .collect();
     Some((dm, dth.to_degrees(), aligned))
+}
+
+/// The records of a log: how many of each kind were read, how many are used, and how
+/// many were skipped and why.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RecordCounts {
+    /// Records read, by kind (`scans`, `odometry`, `reference poses`, a channel, a CARMEN
+    /// line type).
+    pub read: BTreeMap<String, usize>,
+    /// Records the replay uses, by kind.
+    pub used: BTreeMap<String, usize>,
+    /// Records skipped, by reason.
+    pub skipped: BTreeMap<String, usize>,
+}
+
+impl RecordCounts {
+    /// Adds `n` to `map[key]` (nothing when `n` is 0).
+    pub fn add(map: &mut BTreeMap<String, usize>, key: &str, n: usize) {
+        if n > 0 {
+            *map.entry(key.to_string()).or_default() += n;
+        }
+    }
+
+    /// One line: `read ...; used ...; skipped ...`.
+    pub fn summary(&self) -> String {
+        let list = |m: &BTreeMap<String, usize>| {
+            if m.is_empty() {
+                "none".to_string()
+            } else {
+                m.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", ")
+            }
+        };
+        format!(
+            "records read: {}; used: {}; skipped: {}",
+            list(&self.read),
+            list(&self.used),
+            list(&self.skipped)
+        )
+    }
 }
 
 /// What a log's reader reported (replay only).

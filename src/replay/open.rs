@@ -5,7 +5,6 @@
 //! A file that is none of the formats is refused, naming what was expected; so is a
 //! pose channel asked for that the log does not have.
 
-use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
@@ -18,6 +17,7 @@ use super::recording::read_recording;
 use super::stream::{ScanTiming, SensorStream};
 use super::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};
 use crate::config::StackConfig;
+use crate::output::report::RecordCounts;
 use crate::mapping::config::MapConfig;
 use crate::geometry::Pose2;
 use crate::lcm::log::SYNC_BYTES;
@@ -64,44 +64,6 @@ pub struct OpenedLog {
     pub counts: RecordCounts,
     /// What the reader noticed and worked around (printed as warnings).
     pub warnings: Vec<String>,
-}
-
-/// The records of a log: how many of each kind were read, how many are used, and how
-/// many were skipped and why.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct RecordCounts {
-    /// Records read, by kind (`scans`, `odometry`, `reference poses`, a channel, a CARMEN
-    /// line type).
-    pub read: BTreeMap<String, usize>,
-    /// Records the replay uses, by kind.
-    pub used: BTreeMap<String, usize>,
-    /// Records skipped, by reason.
-    pub skipped: BTreeMap<String, usize>,
-}
-
-impl RecordCounts {
-    fn add(map: &mut BTreeMap<String, usize>, key: &str, n: usize) {
-        if n > 0 {
-            *map.entry(key.to_string()).or_default() += n;
-        }
-    }
-
-    /// One line: `read ...; used ...; skipped ...`.
-    pub fn summary(&self) -> String {
-        let list = |m: &BTreeMap<String, usize>| {
-            if m.is_empty() {
-                "none".to_string()
-            } else {
-                m.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", ")
-            }
-        };
-        format!(
-            "records read: {}; used: {}; skipped: {}",
-            list(&self.read),
-            list(&self.used),
-            list(&self.skipped)
-        )
-    }
 }
 
 /// What `botlab replay` reads, for messages.

@@ -15,8 +15,10 @@ use crate::core::schedule::TICK_PERIOD_S;
 use crate::geometry::Pose2;
 use crate::output::files::{write_outputs, write_slam_log};
 use crate::output::record::RunRecord;
-use crate::output::report::{LogFacts, Metrics, RunFacts, Source, collect_metrics, write_metrics};
-use crate::replay::open::{LogFormat, OpenedLog, RecordCounts};
+use crate::output::report::{
+    LogFacts, Metrics, RecordCounts, RunFacts, Source, collect_metrics, write_metrics,
+};
+use crate::replay::open::{LogFormat, OpenedLog};
 use crate::replay::plugin::ReplayPlugin;
 use crate::replay::retime::retime_bursts;
 use crate::replay::stream::SensorStream;
