@@ -324,3 +324,23 @@ fn botlab_config_prints_a_default_that_loads_back() {
     let c = StackConfig::parse(&stdout(&o), "config").unwrap();
     assert_eq!(c, StackConfig::default());
 }
+
+#[test]
+fn the_map_grows_only_for_logs_that_leave_the_default_arena() {
+    let map = StackConfig::default().map;
+    let opts = LogOptions {
+        synthetic_odometry: Some(1),
+        ..Default::default()
+    };
+    for rel in [
+        "botlab/logs/drive_square_10mx10m_5cm.log",
+        "botlab/logs/sweep_convex_10mx10m_5cm_offcenter.log",
+    ] {
+        let log = open_log(&common::shared_data(rel), &opts).unwrap();
+        assert!(log.fit_map(&map).is_none(), "{rel}: the course arena's 10 m map holds it");
+    }
+    let intel = open_log(&common::shared_data("carmen/intel.gfs.log"), &opts).unwrap();
+    let (grown, why) = intel.fit_map(&map).expect("the Intel lab needs more than 10 m");
+    assert!(grown.size_m >= 50.0 && grown.size_m % 5.0 == 0.0, "{grown:?}");
+    assert!(why.contains("map sized to the log"), "{why}");
+}

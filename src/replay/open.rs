@@ -267,10 +267,11 @@ fn describe_non_carmen(log: &CarmenLog) -> String {
 const MAP_SIZE_STEP_M: f64 = 5.0;
 
 impl OpenedLog {
-    /// `map` grown, if it must be, so that the log fits: every odometry and reference
-    /// pose, plus the beams' reach (`insert.max_range_m`) and a metre, inside the square
-    /// centred on the origin. Returns the grown configuration and why, or `None` when
-    /// `map` already holds the log.
+    /// `map` grown, if it must be, so that the log fits: when some odometry or reference
+    /// pose comes within a metre of the edge of the square centred on the origin, the
+    /// square grows to hold every pose plus the beams' reach (`insert.max_range_m`) and a
+    /// metre. Returns the grown configuration and why, or `None` when `map` holds the
+    /// log.
     pub fn fit_map(&self, map: &MapConfig) -> Option<(MapConfig, String)> {
         let s = &self.stream;
         let reach = (s.odometry.iter().map(|o| o.pose))
@@ -278,10 +279,13 @@ impl OpenedLog {
             .map(|p| p.x.abs().max(p.y.abs()))
             .filter(|r| r.is_finite())
             .fold(0.0, f64::max);
-        let needed = 2.0 * (reach + map.insert.max_range_m + 1.0);
-        if needed <= map.size_m {
+        // Poses that keep a metre from the edge fit (the course's 10 m arena logs: the
+        // beams past the edge are walls the map does not need); otherwise the map holds
+        // the poses and the beams' reach.
+        if 2.0 * (reach + 1.0) <= map.size_m {
             return None;
         }
+        let needed = 2.0 * (reach + map.insert.max_range_m + 1.0);
         let size_m = (needed / MAP_SIZE_STEP_M).ceil() * MAP_SIZE_STEP_M;
         let why = format!(
             "map sized to the log: {size_m} m a side (its poses reach {reach:.1} m from the origin, the beams {} m further; --stack FILE sets it)",
