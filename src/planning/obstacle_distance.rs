@@ -113,6 +113,13 @@ impl ObstacleDistanceGrid {
         self.geometry.index(c).map(|i| self.distances_m[i])
     }
 
+    /// True when the cell is on the grid and an obstacle for planning (occupied or
+    /// unknown); off the grid, false.
+    #[inline]
+    pub fn is_obstacle_cell(&self, c: Cell) -> bool {
+        self.geometry.index(c).is_some_and(|i| self.obstacle[i])
+    }
+
     /// True when the cell is on the grid and keeps a robot of `radius_m` clear ([`clears`]).
     #[inline]
     pub fn is_traversable(&self, c: Cell, radius_m: f64) -> bool {

@@ -11,38 +11,132 @@
 //! `O(n^2)` of trying every `j`; the `j` found is clear and `j + 1` is not (or is past the
 //! goal). The next cell is always clear (both cells are on the path), so it ends. The
 //! first waypoint is the start and the last the goal, exactly as given to the planner.
+//!
+//! Clear means more than the cells: the robot's centre moves along the straight segment
+//! between waypoints, so a segment is accepted only when every point of it keeps the
+//! radius from the square of every obstacle cell ([`segment_clears`]: the exact
+//! distance from the segment to each obstacle square near it). Cells on the line alone
+//! were not enough: on the course's maps at radius 0.1 m, segments between cells that
+//! cleared the radius passed 0.057 m from an obstacle cell's square.
 
 use super::astar::Path;
 use super::obstacle_distance::ObstacleDistanceGrid;
 use crate::mapping::Cell;
 use crate::mapping::bresenham::walk_line;
 
-/// True when every cell of the line from `a` to `b` clears `radius_m`.
-fn line_is_clear(grid: &ObstacleDistanceGrid, radius_m: f64, a: Cell, b: Cell) -> bool {
-    walk_line(a, b, |c| grid.is_traversable(c, radius_m))
+/// Distance from point `p` to the axis-aligned square with lower-left corner `lo` and
+/// side `side` (0 inside).
+fn point_square_distance(p: (f64, f64), lo: (f64, f64), side: f64) -> f64 {
+    let ex = (lo.0 - p.0).max(p.0 - (lo.0 + side)).max(0.0);
+    let ey = (lo.1 - p.1).max(p.1 - (lo.1 + side)).max(0.0);
+    ex.hypot(ey)
 }
 
-/// True when every cell on the lines between consecutive world points of `points`
-/// clears `robot_radius_m` (a planned path the map has not closed since).
+/// Distance from point `p` to the segment `a`-`b`.
+fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a.0 + t * dx - p.0).hypot(a.1 + t * dy - p.1)
+}
+
+/// True when the segment `a`-`b` meets the square (slab test).
+fn segment_meets_square(a: (f64, f64), b: (f64, f64), lo: (f64, f64), side: f64) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, d, l) in [(a.0, b.0 - a.0, lo.0), (a.1, b.1 - a.1, lo.1)] {
+        if d == 0.0 {
+            if p < l || p > l + side {
+                return false;
+            }
+        } else {
+            let (u, v) = ((l - p) / d, (l + side - p) / d);
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+    }
+    t0 <= t1
+}
+
+/// Exact distance from the segment `a`-`b` to the axis-aligned square: 0 when they
+/// meet, else (two disjoint convex sets in the plane) the least distance from an end of
+/// the segment to the square or from a corner of the square to the segment.
+fn segment_square_distance(a: (f64, f64), b: (f64, f64), lo: (f64, f64), side: f64) -> f64 {
+    if segment_meets_square(a, b, lo, side) {
+        return 0.0;
+    }
+    let corners = [
+        lo,
+        (lo.0 + side, lo.1),
+        (lo.0, lo.1 + side),
+        (lo.0 + side, lo.1 + side),
+    ];
+    corners
+        .iter()
+        .map(|&c| point_segment_distance(c, a, b))
+        .fold(
+            point_square_distance(a, lo, side).min(point_square_distance(b, lo, side)),
+            f64::min,
+        )
+}
+
+/// True when every point of the segment from world point `a` to `b` is at least
+/// `radius_m` from the square of every obstacle cell (occupied or unknown), and every
+/// cell of the line between their cells clears the radius as A* counts it.
+///
+/// The cells of Bresenham's line between the ends' cells come within 1.83 cells of every
+/// point of the segment (0.71 for an end off its cell's centre, 1.12 for the line), so an
+/// obstacle square within `radius_m` of the segment has its centre within
+/// `radius_m + 2.54` cells of some line cell: line cells whose obstacle distance exceeds
+/// `radius_m + 3` cells need no look; around the others, every obstacle cell within
+/// `ceil(radius_m / cell) + 3` cells is measured exactly.
+pub fn segment_clears(
+    grid: &ObstacleDistanceGrid,
+    radius_m: f64,
+    a: (f64, f64),
+    b: (f64, f64),
+) -> bool {
+    let g = grid.geometry();
+    let res = g.meters_per_cell;
+    let far = radius_m + 3.0 * res;
+    let k = (radius_m / res).ceil() as i32 + 3;
+    walk_line(g.cell_of(a.0, a.1), g.cell_of(b.0, b.1), |c| {
+        if !grid.is_traversable(c, radius_m) {
+            return false;
+        }
+        if grid.distance(c).is_some_and(|d| f64::from(d) > far) {
+            return true;
+        }
+        (-k..=k).all(|dy| {
+            (-k..=k).all(|dx| {
+                let o = Cell::new(c.x + dx, c.y + dy);
+                !grid.is_obstacle_cell(o)
+                    || segment_square_distance(a, b, g.corner_of(o), res) >= radius_m
+            })
+        })
+    })
+}
+
+/// True when every segment between consecutive world points of `points` keeps
+/// `robot_radius_m` from every obstacle cell's square ([`segment_clears`]): a planned
+/// path the map has not closed since.
 pub fn path_is_clear(
     grid: &ObstacleDistanceGrid,
     robot_radius_m: f64,
     points: &[(f64, f64)],
 ) -> bool {
-    let g = grid.geometry();
-    points.windows(2).all(|w| {
-        line_is_clear(
-            grid,
-            robot_radius_m,
-            g.cell_of(w[0].0, w[0].1),
-            g.cell_of(w[1].0, w[1].1),
-        )
-    })
+    points
+        .windows(2)
+        .all(|w| segment_clears(grid, robot_radius_m, w[0], w[1]))
 }
 
 /// The waypoints of `path` after greedy line-of-sight simplification: the start, the
-/// centres of the cells where the path must turn, and the goal. Every cell on the line
-/// between consecutive waypoints' cells clears `robot_radius_m`.
+/// centres of the cells where the path must turn, and the goal. Every segment between
+/// consecutive waypoints keeps `robot_radius_m` from every obstacle cell's square
+/// ([`segment_clears`]), except where A*'s own step between neighbouring cells does not.
 pub fn simplify(grid: &ObstacleDistanceGrid, robot_radius_m: f64, path: &Path) -> Vec<(f64, f64)> {
     let cells = &path.cells;
     let (Some(&start), Some(&goal)) = (path.waypoints.first(), path.waypoints.last()) else {
@@ -50,9 +144,17 @@ pub fn simplify(grid: &ObstacleDistanceGrid, robot_radius_m: f64, path: &Path) -
     };
     let mut out = vec![start];
     let last = cells.len().saturating_sub(1);
+    let g = grid.geometry();
+    // The world point of path cell `i`: the start and goal exactly, else the centre.
+    let point = |i: usize| match i {
+        0 => start,
+        i if i == last => goal,
+        i => g.center_of(cells[i]),
+    };
     let mut anchor = 0;
     while anchor < last {
-        let clear = |j: usize| line_is_clear(grid, robot_radius_m, cells[anchor], cells[j]);
+        let from = point(anchor);
+        let clear = |j: usize| segment_clears(grid, robot_radius_m, from, point(j));
         // Gallop: `ok` is clear, `bad` (if not past the goal) is not.
         let (mut ok, mut step) = (anchor + 1, 1);
         let mut bad = last + 1;
@@ -75,7 +177,7 @@ pub fn simplify(grid: &ObstacleDistanceGrid, robot_radius_m: f64, path: &Path) -
             }
         }
         if ok < last {
-            out.push(grid.geometry().center_of(cells[ok]));
+            out.push(point(ok));
         }
         anchor = ok;
     }
@@ -119,6 +221,38 @@ mod tests {
                 true
             });
         }
+    }
+
+    #[test]
+    fn segment_to_square_distance_is_exact() {
+        let lo = (1.0, 1.0);
+        // Passing beside the square, through it, ending short of it, and past a corner.
+        assert!((segment_square_distance((0.0, 0.5), (3.0, 0.5), lo, 1.0) - 0.5).abs() < 1e-12);
+        assert_eq!(segment_square_distance((0.0, 1.5), (3.0, 1.5), lo, 1.0), 0.0);
+        assert!((segment_square_distance((0.0, 1.5), (0.25, 1.5), lo, 1.0) - 0.75).abs() < 1e-12);
+        let d = segment_square_distance((0.0, 1.0), (1.0, 0.0), lo, 1.0);
+        assert!((d - 0.5f64.sqrt()).abs() < 1e-12, "{d}");
+        // A degenerate segment is a point.
+        assert!((segment_square_distance((3.0, 3.0), (3.0, 3.0), lo, 1.0) - 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_segment_near_a_square_is_refused_though_its_cells_clear() {
+        // One obstacle cell at (5, 5) (0.05 m cells), radius 0.09 m: every cell of row 7
+        // is 0.1 m from its centre, so clears; the segment along the row's centres
+        // passes 0.075 m from its square.
+        let mut rows: Vec<String> = vec![".".repeat(12); 12];
+        rows[12 - 1 - 5].replace_range(5..6, "#");
+        let grid = world(&rows.iter().map(String::as_str).collect::<Vec<_>>());
+        let g = *grid.geometry();
+        let (a, b) = (g.center_of(Cell::new(1, 7)), g.center_of(Cell::new(10, 7)));
+        assert!((1..=10).all(|x| grid.is_traversable(Cell::new(x, 7), 0.09)));
+        let d = segment_square_distance(a, b, g.corner_of(Cell::new(5, 5)), 0.05);
+        assert!((d - 0.075).abs() < 1e-12, "{d}");
+        assert!(!segment_clears(&grid, 0.09, a, b));
+        // Two rows farther up it clears.
+        let (a, b) = (g.center_of(Cell::new(1, 9)), g.center_of(Cell::new(10, 9)));
+        assert!(segment_clears(&grid, 0.09, a, b));
     }
 
     #[test]
