@@ -1,8 +1,9 @@
 //! Each command: its arguments mapped to a driver's setup or options, the driver run,
-//! the summary printed. Returns the process's exit code.
+//! the summary printed. Returns the process's exit code ([`exit`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
 
@@ -11,12 +12,63 @@ use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
 use crate::mapping::map_file::read_map;
-use crate::output::report::{RunFacts, Source, collect_metrics, write_metrics};
+use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
-use crate::run::replay::{ReplayOptions, replay};
-use crate::run::sim::{RunOptions, run_scenario};
+use crate::run::replay::{ReplayOptions, replay_until};
+use crate::run::sim::{RunOptions, run_scenario_until};
 use crate::run::scenario::Scenario;
+
+/// The exit codes of `botlab` (README, Commands).
+pub mod exit {
+    /// Success.
+    pub const SUCCESS: u8 = 0;
+    /// An error: bad input, unreadable files, a failed write (printed as `error: ...`).
+    pub const ERROR: u8 = 1;
+    /// `plan`: there is no path (the reason is printed).
+    pub const NO_PATH: u8 = 2;
+    /// `run`: the mission failed (waypoints not all reached), the robot collided, or the
+    /// exploration did not complete.
+    pub const TASK_FAILED: u8 = 3;
+    /// `run`, `replay`: stopped by Ctrl-C or SIGTERM; the outputs so far were written,
+    /// marked `"partial": true` in `metrics.json`.
+    pub const INTERRUPTED: u8 = 130;
+}
+
+/// Installs the Ctrl-C / SIGTERM handler of `run` and `replay` and returns its flag: the
+/// first signal raises it (the tick loop ends after the tick in progress and the outputs
+/// are written), a second exits at once with [`exit::INTERRUPTED`].
+fn stop_on_signal() -> Result<&'static AtomicBool> {
+    static STOP: AtomicBool = AtomicBool::new(false);
+    ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::AcqRel) {
+            eprintln!("second stop signal: exiting at once");
+            std::process::exit(i32::from(exit::INTERRUPTED));
+        }
+        eprintln!("stop signal: ending after this tick and writing the outputs so far");
+    })
+    .context("installing the Ctrl-C / SIGTERM handler")?;
+    Ok(&STOP)
+}
+
+/// The exit code of a finished `run` or `replay`.
+fn exit_code(m: &Metrics) -> ExitCode {
+    if m.partial {
+        ExitCode::from(exit::INTERRUPTED)
+    } else if m.task_failed() {
+        eprintln!(
+            "task failed: {:?} ({}/{} waypoints), {} collisions, exploration {:?}",
+            m.mission_status,
+            m.waypoints_reached,
+            m.waypoints_total,
+            m.collisions.unwrap_or(0),
+            m.exploration_state
+        );
+        ExitCode::from(exit::TASK_FAILED)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
 
 /// Sets the worker threads of the data-parallel stages (default: all cores).
 pub fn set_threads(threads: Option<usize>) -> Result<()> {
@@ -57,16 +109,18 @@ pub fn run(scenario: Option<PathBuf>, opts: RunOptions, threads: Option<usize>) 
         .out_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    let m = run_scenario(
+    let stop = stop_on_signal()?;
+    let m = run_scenario_until(
         &scenario,
         &RunOptions {
             out_dir: Some(out.clone()),
             ..opts
         },
+        Some(stop),
     )?;
     print_metrics(&m);
     println!("outputs in {}", out.display());
-    Ok(ExitCode::SUCCESS)
+    Ok(exit_code(&m))
 }
 
 /// `botlab replay`: a log through the stack.
@@ -120,10 +174,11 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         progress: !args.quiet,
         start: log.start,
     };
-    let m = replay(&args.log, log.stream, &opts)?;
+    let stop = stop_on_signal()?;
+    let m = replay_until(&args.log, log.stream, &opts, Some(stop))?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
-    Ok(ExitCode::SUCCESS)
+    Ok(exit_code(&m))
 }
 
 /// `botlab robot`: the real MBot until the task is done or a stop signal.
@@ -140,7 +195,10 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     // Ctrl-C and SIGTERM only raise the stop flag: the run loop and the serial threads
     // then stop the robot, close the log, and the program exits normally.
     let safety = shared.safety.clone();
+    let signalled = std::sync::Arc::new(AtomicBool::new(false));
+    let raised = signalled.clone();
     ctrlc::set_handler(move || {
+        raised.store(true, Ordering::Release);
         if safety.stopping() {
             // A second signal: the user wants out now (the board still stops its
             // motors 1 s after the last timesync).
@@ -163,6 +221,7 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         log: log.clone(),
         max_duration_s: args.duration,
     };
+    crate::output::files::clear_outputs(&out)?;
     let (app, report) = run_robot(&cfg, &opts, shared)?;
     crate::output::files::write_outputs(&app, &out)
         .with_context(|| format!("writing outputs to {}", out.display()))?;
@@ -173,6 +232,9 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         wall_time_s: report.wall_time_s,
         overruns: Some(report.overruns),
         longest_tick_ms: report.longest_tick_s * 1e3,
+        // A stop signal is how a robot run usually ends (exit 0): its outputs are
+        // marked partial all the same.
+        partial: signalled.load(Ordering::Acquire),
         ..RunFacts::stepped(
             args.config.display().to_string(),
             Source::Robot,
@@ -229,7 +291,7 @@ pub fn plan(
         }
         Err(e) => {
             println!("{e}");
-            Ok(ExitCode::from(2))
+            Ok(ExitCode::from(exit::NO_PATH))
         }
     }
 }

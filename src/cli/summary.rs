@@ -6,6 +6,12 @@ use crate::run::robot::RobotReport;
 
 /// Prints the summary of a simulated run or a replay.
 pub fn print_metrics(m: &Metrics) {
+    if m.partial {
+        println!(
+            "PARTIAL: stopped by a signal after {} ticks; the figures and files are those so far",
+            m.steps
+        );
+    }
     match m.source {
         Source::Replay => println!(
             "{}: {:?}, {} scans in {:.1} s of log, replayed in {:.2} s ({} skipped, {} short)",
@@ -55,6 +61,22 @@ pub fn print_metrics(m: &Metrics) {
             r.odometry_error_max_m
         );
     }
+    if let Some(g) = &m.odometry_gate
+        && (g.rejected_total() > 0 || g.resyncs > 0)
+    {
+        println!(
+            "odometry: {} samples rejected as implausible {:?}, {} resyncs",
+            g.rejected_total(),
+            g.rejected,
+            g.resyncs
+        );
+    }
+    if let Some(n) = m.gaps_skipped.filter(|&n| n > 0) {
+        println!(
+            "replay skipped {n} gaps in the stamps ({:.1} s of recording time)",
+            m.gaps_skipped_s.unwrap_or(0.0)
+        );
+    }
     if m.source != Source::Replay {
         let l = &m.localization;
         println!(
@@ -97,6 +119,10 @@ pub fn print_robot(report: &RobotReport, log: &std::path::Path) {
         c.timesyncs_sent,
         c.commands_sent,
         c.holds
+    );
+    println!(
+        "odometry: {} samples to the stack, {} rejected as implausible {:?}, {} resyncs",
+        c.odometry, c.odometry_rejected, c.odometry_rejected_by, c.odometry_resyncs
     );
     println!(
         "lidar: {} samples, {} failed the check bits, {} implausible; {} turns ({} dropped), {} restarts",

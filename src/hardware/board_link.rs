@@ -25,6 +25,7 @@ use super::safety::{Hold, Watchdog, now_us};
 use crate::geometry::Pose2;
 use crate::lcm::codec::LcmMessage;
 use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg};
+use crate::sensor::plausibility::PlausibilityGate;
 use crate::sensor::{Odometry, VelocityCommand};
 
 /// Re-send the (unchanged) command this often, so a board that missed one catches up.
@@ -42,6 +43,8 @@ struct BoardLink {
     log: Sender<LogItem>,
     watchdog: Watchdog,
     encoders: Option<EncoderOdometry>,
+    /// Keeps implausible odometry (board or encoder) from the stack.
+    gate: PlausibilityGate,
     /// The board has published on this connection (until then the robot is held: a
     /// board that was away may still latch an old command).
     heard_since_open: bool,
@@ -62,6 +65,7 @@ impl BoardLink {
                 cfg.robot.base_radius_m,
             )),
         };
+        let gate = PlausibilityGate::new(cfg.plausibility);
         Self {
             watchdog: Watchdog {
                 timeout_us: (cfg.watchdog_timeout_s * 1e6) as i64,
@@ -71,6 +75,7 @@ impl BoardLink {
             events,
             log,
             encoders,
+            gate,
             heard_since_open: false,
         }
     }
@@ -240,13 +245,13 @@ impl BoardLink {
                 };
                 if self.encoders.is_none() {
                     // Recorded as received; a packet that passed both 8-bit checksums by
-                    // chance may still carry NaN or infinities, which must not reach
-                    // the filter (nor count as fresh odometry).
+                    // chance may still carry NaN, a heading out of range, a jump or a
+                    // stamp years away, which must not reach the filter (nor count as
+                    // fresh odometry): the gate decides, replay gates the log the same.
                     self.record(arrival_us, "ODOMETRY", pm.encode());
-                    if [p.x, p.y, p.theta].iter().all(|v| v.is_finite()) {
-                        self.feed(pm.to_odometry(), arrival_us);
-                    } else {
-                        self.shared.count(|c| c.board_bad_messages += 1);
+                    let o = pm.to_odometry();
+                    if self.gated(&o, arrival_us) {
+                        self.feed(o, arrival_us);
                     }
                 } else {
                     self.record(arrival_us, "MBOT_ODOMETRY", pm.encode());
@@ -263,8 +268,15 @@ impl BoardLink {
                 };
                 self.record(arrival_us, "MBOT_ENCODERS", em.encode());
                 if let Some(enc) = &mut self.encoders {
+                    // Integrated only when the gate passes the result: an absurd count
+                    // must not move the dead reckoning either.
+                    let before = enc.clone();
                     let pose = enc.update([e.ticks[0], e.ticks[1]]);
                     let o = odometry(e.utime, pose);
+                    if !self.gated(&o, arrival_us) {
+                        self.encoders = Some(before);
+                        return;
+                    }
                     self.record(
                         arrival_us,
                         "ODOMETRY",
@@ -294,6 +306,23 @@ impl BoardLink {
             // Pi→Pico topics never come from the board.
             _ => self.shared.count(|c| c.board_bad_messages += 1),
         }
+    }
+
+    /// True when the gate passes `o`; a rejection is counted in the link counters.
+    fn gated(&mut self, o: &Odometry, arrival_us: i64) -> bool {
+        let resyncs = self.gate.counts().resyncs;
+        let verdict = self.gate.check(o, Some(arrival_us as f64 * 1e-6));
+        let resynced = self.gate.counts().resyncs > resyncs;
+        self.shared.count(|c| {
+            if let Err(why) = verdict {
+                c.odometry_rejected += 1;
+                *c.odometry_rejected_by.entry(why.name().into()).or_default() += 1;
+            }
+            if resynced {
+                c.odometry_resyncs += 1;
+            }
+        });
+        verdict.is_ok()
     }
 
     fn feed(&self, o: Odometry, arrival_us: i64) {

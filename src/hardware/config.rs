@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::encoder_odometry::EncoderConfig;
+use crate::sensor::plausibility::PlausibilityConfig;
 use crate::config::StackConfig;
 use crate::core::config_file::require_positive;
 use crate::geometry::Pose2;
@@ -68,6 +69,9 @@ pub struct HardwareConfig {
     pub lidar_mount_theta_rad: f64,
     /// Turns with fewer samples are dropped. Default 100 (the A1 gives ~200-360).
     pub lidar_min_beams: usize,
+    /// The odometry plausibility gate (board and encoder odometry): see
+    /// `sensor::plausibility` for the checks and the documented defaults.
+    pub plausibility: PlausibilityConfig,
     /// Turns that took longer are dropped (stalled motor), s. Default 0.5.
     pub lidar_max_turn_s: f64,
     /// A lidar silent this long is asked to scan again, s. Default 1.0.
@@ -106,6 +110,7 @@ impl Default for HardwareConfig {
             odometry: OdometrySource::Board,
             lidar_mount_theta_rad: 0.0,
             lidar_min_beams: 100,
+            plausibility: PlausibilityConfig::default(),
             lidar_max_turn_s: 0.5,
             lidar_restart_after_s: 1.0,
             watchdog_timeout_s: 0.5,
@@ -160,6 +165,9 @@ impl HardwareConfig {
         if !self.lidar_mount_theta_rad.is_finite() {
             return Err(err("lidar_mount_theta_rad", "must be finite".into()));
         }
+        self.plausibility
+            .validate()
+            .map_err(|m| err("plausibility", m))?;
         if self.lidar_min_beams == 0 {
             return Err(err("lidar_min_beams", "must be >= 1".into()));
         }

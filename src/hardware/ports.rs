@@ -44,6 +44,12 @@ pub struct LinkCounters {
     pub board_bad_messages: u64,
     /// Board odometry samples passed to the stack.
     pub odometry: u64,
+    /// Odometry samples (board or encoder) the plausibility gate kept from the stack.
+    pub odometry_rejected: u64,
+    /// The same, by reason (`sensor::plausibility::Rejection::name`).
+    pub odometry_rejected_by: std::collections::BTreeMap<String, u64>,
+    /// Times the gate followed a run of samples away from its reference.
+    pub odometry_resyncs: u64,
     /// Timesyncs sent.
     pub timesyncs_sent: u64,
     /// Velocity commands sent (zero ones included).

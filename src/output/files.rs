@@ -35,6 +35,37 @@ fn particles(app: &App) -> Particles {
         .unwrap_or_default()
 }
 
+/// Every file a run writes into its output folder (`write_outputs`, `write_metrics`,
+/// `write_slam_log`).
+pub const OUTPUT_FILES: [&str; 10] = [
+    "slam.tum",
+    "truth.tum",
+    "odometry.tum",
+    "localization.csv",
+    "map.map",
+    "map.pgm",
+    "map.yaml",
+    "map.png",
+    "metrics.json",
+    "slam.log",
+];
+
+/// Removes from `dir` the files of [`OUTPUT_FILES`] a previous run left there, so that
+/// whatever the folder holds after this run (ended, interrupted or failed) is this run's.
+/// Other files are left alone. Called by every driver before it runs.
+pub fn clear_outputs(dir: &Path) -> Result<()> {
+    for name in OUTPUT_FILES {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("removing the stale {}", p.display()));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// Writes the trajectories, maps and picture of a finished run into `dir`.
 pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)?;

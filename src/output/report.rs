@@ -24,6 +24,7 @@ use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
 use crate::sim::faults::FaultStats;
+use crate::sensor::plausibility::GateCounts;
 use crate::sim::plugin::SimState;
 
 /// Where a run's sensor data came from.
@@ -59,6 +60,10 @@ pub struct LogFacts {
     pub skipped_channels: BTreeMap<String, usize>,
     /// Damaged regions of the log.
     pub damage: Vec<String>,
+    /// What the odometry plausibility gate accepted and rejected.
+    pub odometry_gate: GateCounts,
+    /// Gaps in the log's stamps the replay skipped over, and how long they were, s.
+    pub gaps_skipped: (u64, f64),
 }
 
 /// What the driver knows of a run beyond the app: its name, source, seed and timing.
@@ -93,6 +98,8 @@ pub struct RunFacts {
     pub log: Option<LogFacts>,
     /// The simulator was given faults (their figures go into the metrics).
     pub with_faults: bool,
+    /// The run was stopped by a signal before it ended (the outputs are what it had).
+    pub partial: bool,
 }
 
 impl RunFacts {
@@ -114,6 +121,7 @@ impl RunFacts {
             retimed_reference: None,
             log: None,
             with_faults: false,
+            partial: false,
         }
     }
 }
@@ -123,6 +131,9 @@ impl RunFacts {
 pub struct Metrics {
     /// Scenario name, or the log's path.
     pub name: String,
+    /// True when a signal (Ctrl-C, SIGTERM) stopped the run before it ended: the
+    /// figures and files are those of the ticks run so far.
+    pub partial: bool,
     /// Where the sensor data came from.
     pub source: Source,
     /// The stack's mode.
@@ -196,6 +207,31 @@ pub struct Metrics {
     /// Damaged regions of the log (replay only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub damage: Option<Vec<String>>,
+    /// Odometry the plausibility gate accepted and rejected, by reason (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry_gate: Option<GateCounts>,
+    /// Gaps of more than `replay::plugin::MAX_IDLE_S` in the log's stamps that the replay
+    /// skipped over (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gaps_skipped: Option<u64>,
+    /// The recording time those gaps spanned, s (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gaps_skipped_s: Option<f64>,
+}
+
+impl Metrics {
+    /// True when the task failed: a collision, waypoints not all reached, or an
+    /// exploration that did not complete (a replay, which has no task, never fails).
+    pub fn task_failed(&self) -> bool {
+        let collided = self.collisions.is_some_and(|c| c > 0);
+        let exploration = self
+            .exploration_state
+            .is_some_and(|s| s != ExplorationState::Completed);
+        let waypoints = self.exploration_state.is_none()
+            && self.mission_status == MissionStatus::Running
+            && self.waypoints_total > 0;
+        collided || exploration || waypoints
+    }
 }
 
 /// Interpolates `track` at the times of `at` (skipping times outside it).
@@ -233,6 +269,7 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
     let log = facts.log.clone();
     Metrics {
         name: facts.name.clone(),
+        partial: facts.partial,
         source: facts.source,
         mode: facts.mode,
         seed: facts.seed,
@@ -272,7 +309,10 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
             .map(|s| s.sim.fault_stats().clone()),
         short_scans: log.as_ref().map(|l| l.short_scans),
         skipped_channels: log.as_ref().map(|l| l.skipped_channels.clone()),
-        damage: log.map(|l| l.damage),
+        damage: log.as_ref().map(|l| l.damage.clone()),
+        odometry_gate: log.as_ref().map(|l| l.odometry_gate.clone()),
+        gaps_skipped: log.as_ref().map(|l| l.gaps_skipped.0),
+        gaps_skipped_s: log.map(|l| l.gaps_skipped.1),
     }
 }
 

@@ -1,13 +1,27 @@
 //! The replay source plugin: in `Sense` it delivers every recorded scan, odometry
 //! sample and pose whose time has come (the stream's start plus the tick clock), in
 //! time order; it ignores commands. The core stack cannot tell it from the simulator.
+//!
+//! A replay takes a bounded number of ticks whatever its stamps: items with a
+//! non-finite time are dropped when the plugin is built, and when nothing is due and the
+//! next scan or odometry sample is more than [`MAX_IDLE_S`] away, the replay skips ahead
+//! to it (a stamp far from its neighbours must not stretch the replay); so every tick
+//! delivers something or waits at most [`MAX_IDLE_S`] (see
+//! `run::replay::replay_tick_limit`).
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::stream::SensorStream;
 use crate::core::{SensorInbox, TickClock};
-use crate::core::schedule::{RobotSystems, Tick};
+use crate::core::schedule::{RobotSystems, TICK_PERIOD_S, Tick};
+
+/// The longest a replay waits, in recording time, for its next scan or odometry sample
+/// before skipping ahead to it, s. Longer than any pause of a real log's sensors.
+pub const MAX_IDLE_S: f64 = 5.0;
+
+/// The most ticks in a row on which a replay delivers no scan and no odometry.
+pub const MAX_IDLE_TICKS: u64 = (MAX_IDLE_S / TICK_PERIOD_S) as u64 + 2;
 
 /// The stream and how far it has been delivered.
 #[derive(Resource, Clone, Debug)]
@@ -17,6 +31,12 @@ pub struct ReplayState {
     /// Recording time at tick time 0.
     pub start_s: f64,
     next: [usize; 4],
+    /// Gaps skipped (see [`MAX_IDLE_S`]).
+    pub gaps_skipped: u64,
+    /// Recording time skipped over, s.
+    pub skipped_s: f64,
+    /// Items dropped for a non-finite time.
+    pub non_finite_dropped: usize,
 }
 
 impl ReplayState {
@@ -59,12 +79,9 @@ fn sense_replay(
     // A scan is complete when its last beam is: deliver it then, one a tick, so that
     // a lidar faster than 10 Hz has every turn processed (the stream runs behind and
     // the last turns come after the odometry has ended).
-    let end = |sc: &crate::sensor::Scan| {
-        sc.time_s + sc.beams.iter().map(|b| b.dt_s as f64).fold(0.0, f64::max)
-    };
     inbox.scans.clear();
     if let Some(scan) = s.scans.get(*scans)
-        && end(scan) <= until
+        && scan_end(scan) <= until
     {
         inbox.scans.push(scan.clone());
         *scans += 1;
@@ -79,6 +96,35 @@ fn sense_replay(
     deliver(&s.truth, |p| p.t, until, truth, &mut inbox.truth);
     deliver(&s.known, |p| p.t, until, known, &mut inbox.known_poses);
     inbox.finished = state.finished();
+    if !inbox.finished && inbox.scans.is_empty() && inbox.odometry.is_empty() {
+        let s = &state.stream;
+        let next = s
+            .scans
+            .get(state.next[0])
+            .map_or(f64::INFINITY, scan_end)
+            .min(s.odometry.get(state.next[1]).map_or(f64::INFINITY, |o| o.time_s));
+        if next.is_finite() && next > until + MAX_IDLE_S {
+            // The next tick's time reaches `next`.
+            state.start_s += next - until;
+            state.gaps_skipped += 1;
+            state.skipped_s += next - until;
+        }
+    }
+}
+
+/// A scan is complete when its last beam is.
+fn scan_end(sc: &crate::sensor::Scan) -> f64 {
+    sc.time_s + sc.beams.iter().map(|b| b.dt_s as f64).fold(0.0, f64::max)
+}
+
+/// `stream` without the items whose time is not finite; returns how many were dropped.
+fn drop_non_finite(stream: &mut SensorStream) -> usize {
+    let before = stream.scans.len() + stream.odometry.len() + stream.truth.len() + stream.known.len();
+    stream.scans.retain(|s| scan_end(s).is_finite());
+    stream.odometry.retain(|o| o.time_s.is_finite());
+    stream.truth.retain(|p| p.t.is_finite());
+    stream.known.retain(|p| p.t.is_finite());
+    before - (stream.scans.len() + stream.odometry.len() + stream.truth.len() + stream.known.len())
 }
 
 /// The replay source.
@@ -95,11 +141,17 @@ impl ReplayPlugin {
 
 impl Plugin for ReplayPlugin {
     fn build(&self, app: &mut App) {
-        let start_s = self.stream.start_time();
+        let mut stream = self.stream.clone();
+        let non_finite_dropped = drop_non_finite(&mut stream);
+        stream.sort();
+        let start_s = stream.start_time();
         app.insert_resource(ReplayState {
-            stream: self.stream.clone(),
-            start_s,
+            stream,
+            start_s: if start_s.is_finite() { start_s } else { 0.0 },
             next: [0; 4],
+            gaps_skipped: 0,
+            skipped_s: 0.0,
+            non_finite_dropped,
         })
         .add_systems(Tick, sense_replay.in_set(RobotSystems::Sense));
     }

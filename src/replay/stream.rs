@@ -8,6 +8,11 @@
 //! known poses of mapping mode. Scans with 100 beams or fewer are skipped, as the course
 //! code skips them (beams at or under 0.15 m are dropped later, by the scan
 //! preparation). Messages are matched by their `utime`, never by the logger's time.
+//!
+//! ODOMETRY goes through the plausibility gate the robot uses (`sensor::plausibility`),
+//! in the log's order: a sample with a non-finite or out-of-range value, a jump beyond
+//! the speed limit, or a stamp far from its neighbours is counted in `odometry_gate`
+//! and dropped, so it neither reaches the filter nor stretches the replay.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -18,6 +23,7 @@ use crate::lcm::channels::CourseMessage;
 use crate::lcm::log::ReadMode;
 use crate::lcm::log_io::{LogError, LogFile};
 use crate::geometry::StampedPose;
+use crate::sensor::plausibility::{GateCounts, PlausibilityConfig, PlausibilityGate};
 use crate::sensor::{Odometry, Scan};
 
 /// How a log's scans are timed, for logs whose beams carry one stamp per turn.
@@ -62,6 +68,8 @@ pub struct SensorStream {
     pub short_scans: usize,
     /// Damaged regions of the file, one line each (file and byte offset).
     pub damage: Vec<String>,
+    /// What the odometry plausibility gate accepted and rejected (LCM logs).
+    pub odometry_gate: GateCounts,
 }
 
 /// A stream that could not be read.
@@ -108,6 +116,7 @@ impl SensorStream {
             damage: file.describe_damage(&outcome),
             ..Default::default()
         };
+        let mut gate = PlausibilityGate::new(PlausibilityConfig::default());
         for ev in &outcome.events {
             let msg = match CourseMessage::decode(&ev.channel, ev.data) {
                 None => {
@@ -134,12 +143,18 @@ impl SensorStream {
             match msg {
                 CourseMessage::Lidar(l) if l.rays.len() > 100 => s.scans.push(l.to_scan()),
                 CourseMessage::Lidar(_) => s.short_scans += 1,
-                CourseMessage::Odometry(p) => s.odometry.push(p.to_odometry()),
+                CourseMessage::Odometry(p) => {
+                    let o = p.to_odometry();
+                    if gate.check(&o, None).is_ok() {
+                        s.odometry.push(o);
+                    }
+                }
                 CourseMessage::TruePose(p) => s.truth.push(p.to_stamped()),
                 _ if ev.channel == poses => {}
                 _ => *s.skipped_channels.entry(ev.channel.clone()).or_default() += 1,
             }
         }
+        s.odometry_gate = gate.counts().clone();
         let timing = timing.resolved(&s.scans);
         s.scans = s.scans.into_iter().map(|x| timing.apply(x)).collect();
         s.sort();

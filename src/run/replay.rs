@@ -3,20 +3,21 @@
 //! then the outputs, plus `slam.log` (the estimate in the course's LCM types).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
-use super::tick_loop::{Clock, StopWhen, progress_bar, run_loop};
+use super::tick_loop::{Clock, Ended, StopWhen, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::StackConfig;
 use crate::core::schedule::TICK_PERIOD_S;
 use crate::geometry::Pose2;
-use crate::output::files::{write_outputs, write_slam_log};
+use crate::output::files::{clear_outputs, write_outputs, write_slam_log};
 use crate::output::record::RunRecord;
 use crate::output::report::{LogFacts, Metrics, RunFacts, Source, collect_metrics, write_metrics};
-use crate::replay::plugin::ReplayPlugin;
+use crate::replay::plugin::{MAX_IDLE_TICKS, ReplayPlugin, ReplayState};
 use crate::replay::retime::retime_bursts;
 use crate::replay::stream::SensorStream;
 
@@ -63,20 +64,44 @@ pub fn build_replay_app(stream: SensorStream, opts: &ReplayOptions, ambiguity: L
     build_app(&setup, ReplayPlugin::new(stream), ambiguity)
 }
 
-/// The most ticks a replay of `stream` takes: its span, plus a tick per scan (a lidar
-/// faster than 10 Hz runs behind, one scan a tick), plus two.
+/// The most ticks a replay of `stream` takes, whatever its stamps: the smaller of its
+/// span plus a tick per scan (a lidar faster than 10 Hz runs behind, one scan a tick),
+/// and a bound from its record counts: every tick delivers a scan or odometry, or waits
+/// at most [`MAX_IDLE_TICKS`] before the source skips ahead to the next; plus two.
 pub fn replay_tick_limit(stream: &SensorStream) -> u64 {
     let span = stream.end_time() - stream.start_time();
-    (span / TICK_PERIOD_S).ceil() as u64 + stream.scans.len() as u64 + 2
+    let by_span = if span.is_finite() {
+        ((span.max(0.0) / TICK_PERIOD_S).ceil() as u64).saturating_add(stream.scans.len() as u64)
+    } else {
+        u64::MAX
+    };
+    let records = (stream.scans.len() + stream.odometry.len()) as u64;
+    let by_records = records.saturating_mul(MAX_IDLE_TICKS + 1);
+    by_span.min(by_records).saturating_add(2)
 }
 
 /// Replays `stream` and writes the outputs; returns the metrics.
 pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<Metrics> {
-    let facts_log = LogFacts {
+    replay_until(log, stream, opts, None)
+}
+
+/// [`replay`], stopping after the tick in progress when `stop` is raised (a signal
+/// handler's): the outputs so far are written, `partial` in the metrics. The output
+/// folder's files of an earlier run are removed first ([`clear_outputs`]).
+pub fn replay_until(
+    log: &Path,
+    stream: SensorStream,
+    opts: &ReplayOptions,
+    stop: Option<&AtomicBool>,
+) -> Result<Metrics> {
+    let mut facts_log = LogFacts {
         short_scans: stream.short_scans,
         skipped_channels: stream.skipped_channels.clone(),
         damage: stream.damage.clone(),
+        odometry_gate: stream.odometry_gate.clone(),
+        gaps_skipped: (0, 0.0),
     };
+    clear_outputs(&opts.out_dir)?;
     let max_ticks = replay_tick_limit(&stream);
     let setup = replay_setup(&stream, opts);
     let mut app = build_app(&setup, ReplayPlugin::new(stream), LogLevel::Warn);
@@ -84,6 +109,7 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
         source_finished: true,
+        flag: stop,
         ..Default::default()
     };
     let report = run_loop(&mut app, Clock::Stepped, &stop, |_, t| {
@@ -98,6 +124,8 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
     write_outputs(&app, &opts.out_dir)
         .with_context(|| format!("writing outputs to {}", opts.out_dir.display()))?;
     write_slam_log(&app, &opts.out_dir.join("slam.log"))?;
+    let state = app.world().resource::<ReplayState>();
+    facts_log.gaps_skipped = (state.gaps_skipped, state.skipped_s);
     let truth = &app.world().resource::<RunRecord>().truth;
     let retimed = (!truth.is_empty()).then(|| {
         let mut t = truth.clone();
@@ -111,6 +139,7 @@ pub fn replay(log: &Path, stream: SensorStream, opts: &ReplayOptions) -> Result<
         longest_tick_ms: report.longest_tick_s * 1e3,
         retimed_reference: retimed,
         log: Some(facts_log),
+        partial: report.ended == Ended::Stopped,
         ..RunFacts::stepped(
             log.display().to_string(),
             Source::Replay,

@@ -3,17 +3,18 @@
 //! the outputs (and, if asked, the run's sensor stream as a RON recording).
 
 use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
-use super::tick_loop::{Clock, StopWhen, progress_bar, run_loop};
+use super::tick_loop::{Clock, Ended, StopWhen, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
 use crate::core::schedule::TICK_PERIOD_S;
-use crate::output::files::write_outputs;
+use crate::output::files::{clear_outputs, write_outputs};
 use crate::output::record::RunRecord;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::recording::{Recording, write_recording};
@@ -96,11 +97,23 @@ pub fn build_scenario_app(
 
 /// Runs a scenario and writes its outputs; returns the metrics.
 pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
+    run_scenario_until(scenario, opts, None)
+}
+
+/// [`run_scenario`], stopping after the tick in progress when `stop` is raised (a signal
+/// handler's): the outputs so far are written, `partial` in the metrics. The output
+/// folder's files of an earlier run are removed first ([`clear_outputs`]).
+pub fn run_scenario_until(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    stop: Option<&AtomicBool>,
+) -> Result<Metrics> {
     let out_dir = opts
         .out_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let mut app = build_scenario_app(scenario, opts, LogLevel::Warn)?;
+    clear_outputs(&out_dir)?;
     let max_ticks = (scenario.duration_s / TICK_PERIOD_S).round() as u64;
     if opts.record.is_some() {
         app.world_mut().resource_mut::<RunRecord>().keep_scans = true;
@@ -109,6 +122,7 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
         task_done: true,
+        flag: stop,
         ..Default::default()
     };
     let report = run_loop(&mut app, Clock::Stepped, &stop, |_, t| {
@@ -130,6 +144,7 @@ pub fn run_scenario(scenario: &Scenario, opts: &RunOptions) -> Result<Metrics> {
         wall_time_s: report.wall_time_s,
         longest_tick_ms: report.longest_tick_s * 1e3,
         with_faults: !scenario.faults.is_empty(),
+        partial: report.ended == Ended::Stopped,
         ..RunFacts::stepped(
             scenario.name.clone(),
             Source::Simulator,

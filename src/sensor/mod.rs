@@ -1,11 +1,13 @@
-//! Sensor data types, and nothing else: the scan and odometry messages every source
-//! (simulator, log replay, hardware) produces and every algorithm consumes.
+//! Sensor data types: the scan and odometry messages every source (simulator, log
+//! replay, hardware) produces and every algorithm consumes; and the odometry
+//! plausibility gate the robot and replay sources share ([`plausibility`]).
 //!
 //! Angle convention: a [`Beam`]'s `angle_rad` is in the robot frame, counter-clockwise
 //! from the robot's x axis. The course logs store lidar `thetas` clockwise (world angle
 //! `theta - thetas[i]`); sources convert with `angle_rad = -thetas[i]`, so no algorithm
 //! ever sees the lidar's own convention.
 
+pub mod plausibility;
 pub mod scan_points;
 
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,124 @@
+//! The `botlab run` binary's exit codes and outputs (README, Commands): Ctrl-C ends the
+//! run after the tick in progress with every output written and `"partial": true`, exit
+//! 130; a mission that fails exits 3; and a run into a folder holding another run's
+//! files leaves none of them looking like its own.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// A Looper scenario in the hex arena, written to `dir/name.ron`.
+fn scenario(dir: &Path, name: &str, laps: u32, duration_s: f64) -> PathBuf {
+    let map = common::root().join("assets/hex_arena.map");
+    let text = format!(
+        r#"(
+    name: "{name}",
+    world: MapFile("{}"),
+    start: (x: 0.0, y: 0.0, theta: 0.0),
+    stack: (filter: (particles: 300)),
+    task: Looper(laps: {laps}, side_m: 0.5),
+    duration_s: {duration_s:?},
+    seed: 3,
+)"#,
+        map.display()
+    );
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Files another run left: a metrics.json and map.png of its own, a slam.log (which
+/// `run` does not write), and a file that is not botlab's.
+fn prefill_stale(out: &Path) {
+    std::fs::create_dir_all(out).unwrap();
+    std::fs::write(out.join("metrics.json"), r#"{"name": "stale", "partial": false}"#).unwrap();
+    std::fs::write(out.join("map.png"), "stale").unwrap();
+    std::fs::write(out.join("slam.log"), "stale").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+}
+
+fn metrics(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
+}
+
+/// The run's files are its own: the stale ones are gone or rewritten, others kept.
+fn assert_no_stale_files(out: &Path, name: &str) {
+    let m = metrics(out);
+    assert_eq!(m["name"], name);
+    assert_ne!(std::fs::read(out.join("map.png")).unwrap(), b"stale");
+    assert!(!out.join("slam.log").exists(), "a stale slam.log survived");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    for f in ["slam.tum", "truth.tum", "odometry.tum", "map.map", "map.pgm", "map.yaml", "localization.csv"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+}
+
+#[test]
+fn ctrl_c_during_run_writes_every_output_marked_partial_and_exits_130() {
+    let dir = common::scratch("exit_codes_sigint");
+    let long = scenario(&dir, "long", 1000, 100_000.0);
+    let out = dir.join("out");
+    prefill_stale(&out);
+    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&long)
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("botlab run starts");
+    // Let it run some ticks, then Ctrl-C.
+    std::thread::sleep(Duration::from_secs(4));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let output = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(130), "{stdout}");
+    let m = metrics(&out);
+    assert_eq!(m["partial"], true);
+    assert!(m["steps"].as_u64().unwrap() > 0);
+    assert_eq!(m["mission_status"], "Running");
+    assert!(stdout.contains("PARTIAL"), "{stdout}");
+    assert_no_stale_files(&out, "long");
+}
+
+#[test]
+fn a_failed_mission_exits_3_and_leaves_no_stale_file() {
+    let dir = common::scratch("exit_codes_failed");
+    // One lap cannot be driven in 3 s.
+    let short = scenario(&dir, "too_short", 1, 3.0);
+    let out = dir.join("out");
+    prefill_stale(&out);
+    let output = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["run", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&short)
+        .output()
+        .expect("botlab run runs");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("task failed"), "{stderr}");
+    let m = metrics(&out);
+    assert_eq!(m["partial"], false);
+    assert_eq!(m["mission_status"], "Running");
+    assert_no_stale_files(&out, "too_short");
+}
+
+#[test]
+fn bad_input_exits_1() {
+    let dir = common::scratch("exit_codes_bad");
+    let bad = dir.join("bad.ron");
+    std::fs::write(&bad, "(name: \"x\"").unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["run", "--quiet", "--out"])
+        .arg(dir.join("out"))
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).starts_with("error: "));
+}
