@@ -86,7 +86,11 @@ fn assert_log_reads_back(record: &RecordSummary) {
     assert!(s.damage.is_empty(), "{:?}", s.damage);
     let count = |c: &str| record.counts.get(c).copied().unwrap_or(0) as usize;
     assert_eq!(s.scans.len() + s.short_scans, count("LIDAR"));
-    assert_eq!(s.odometry.len(), count("ODOMETRY"));
+    // Every recorded ODOMETRY is replayed or counted by the plausibility gate.
+    assert_eq!(
+        s.odometry.len() as u64 + s.odometry_gate.rejected_total(),
+        count("ODOMETRY") as u64
+    );
     for (channel, n) in &record.counts {
         if channel != "LIDAR" && channel != "ODOMETRY" {
             assert_eq!(
@@ -475,4 +479,101 @@ fn localize_task_on_the_map_stays_put_and_finds_the_true_pose() {
         est.len()
     );
     assert!(d <= 0.03 && dth <= 0.05, "{d} m, {dth} rad");
+}
+
+#[test]
+fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_in_bounded_ticks() {
+    use botlab::hardware::fake::board::AbsurdOdometry;
+    let _rig = one_rig();
+    // Arrange: the fakes; once the robot moves, 4 rounds of every kind of absurd packet
+    // (NaN theta, theta -2.41e38, x = -4,066,405 m, a 1.1 m / 158 degree jump, a stamp
+    // 5 years ahead), one every 0.3 s.
+    let rc = rig_config(15);
+    let rig = FakeRig::start("absurd", &rc).expect("fakes start");
+    let cfg = robot_config(&rig, &rc, 2);
+    let out = common::scratch("hardware_absurd");
+    let opts = RobotOptions {
+        task: RobotTask::Looper,
+        map: None,
+        log: out.join("robot.log"),
+        max_duration_s: Some(120.0),
+    };
+    const ROUNDS: usize = 4;
+    let board = rig.board.control.clone();
+    let script = std::thread::spawn(move || {
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        while !board.log().commands.iter().any(|c| c.1 != 0.0 || c.2 != 0.0) {
+            if std::time::Instant::now() > deadline {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        for _ in 0..ROUNDS {
+            for kind in AbsurdOdometry::ALL {
+                board.inject.lock().unwrap().push_back(kind);
+                std::thread::sleep(Duration::from_millis(300));
+            }
+        }
+    });
+    // Act.
+    let (app, report) = run_robot(&cfg, &opts, Shared::default()).expect("run");
+    script.join().unwrap();
+    let board = rig.board.control.log();
+    drop(rig);
+    print_report("absurd", &report);
+    // Assert: every absurd packet was published and rejected, for its reason.
+    let n = ROUNDS as u64;
+    assert_eq!(board.injected.len() as u64, 5 * n, "{:?}", board.injected);
+    let c = &report.counters;
+    eprintln!(
+        "absurd: {} injected, {} rejected {:?}, {} resyncs",
+        board.injected.len(),
+        c.odometry_rejected,
+        c.odometry_rejected_by,
+        c.odometry_resyncs
+    );
+    for reason in ["non_finite", "theta_range", "position_range", "jump", "host_clock"] {
+        assert_eq!(c.odometry_rejected_by.get(reason).copied(), Some(n), "{reason}");
+    }
+    assert_eq!((c.odometry_rejected, c.odometry_resyncs), (5 * n, 0));
+    // The laps were completed, and the estimate never jumped more than 0.1 m.
+    assert_eq!(format!("{:?}", report.mission_status), "Completed");
+    let est = &app.world().resource::<RunRecord>().estimates;
+    let worst = est
+        .windows(2)
+        .map(|w| w[0].pose.distance(&w[1].pose))
+        .fold(0.0, f64::max);
+    eprintln!("absurd: largest step of the estimate {worst:.4} m over {} scans", est.len());
+    assert!(worst <= 0.1, "the estimate jumped {worst} m");
+    // The log holds the absurd packets as received; replay gates them the same way (the
+    // stamps 5 years ahead as far from their neighbours) and its tick count is bounded
+    // by the run's length, not by the stamps.
+    assert_log_reads_back(&report.record);
+    let s = SensorStream::from_lcm(&report.record.path, "TRUE_POSE", &ScanTiming::default())
+        .expect("log replays");
+    let g = &s.odometry_gate;
+    eprintln!("absurd replay gate: {g:?}");
+    assert_eq!(g.rejected_total(), 5 * n);
+    assert_eq!(g.rejected.get("stamp_gap").copied(), Some(n));
+    let span = s.end_time() - s.start_time();
+    let limit = botlab::run::replay::replay_tick_limit(&s);
+    let bound = ((report.wall_time_s + 5.0) / 0.1) as u64 + s.scans.len() as u64 + 2;
+    eprintln!("absurd replay: span {span:.1} s, tick limit {limit} (bound {bound})");
+    assert!(span <= report.wall_time_s + 5.0, "span {span} s");
+    assert!(limit <= bound, "{limit} > {bound}");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["replay", "--quiet", "--particles", "100", "--out"])
+        .arg(out.join("replay"))
+        .arg(&report.record.path)
+        .status()
+        .expect("botlab replay runs");
+    assert!(status.success());
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("replay/metrics.json")).unwrap())
+            .unwrap();
+    let steps = metrics["steps"].as_u64().unwrap();
+    eprintln!("absurd replay: {steps} ticks");
+    assert!(steps <= limit, "{steps} ticks");
+    assert_eq!(metrics["partial"], false);
+    assert_eq!(metrics["odometry_gate"]["rejected"]["stamp_gap"], n);
 }

@@ -249,9 +249,8 @@ impl BoardLink {
                     // stamp years away, which must not reach the filter (nor count as
                     // fresh odometry): the gate decides, replay gates the log the same.
                     self.record(arrival_us, "ODOMETRY", pm.encode());
-                    let o = pm.to_odometry();
-                    if self.gated(&o, arrival_us) {
-                        self.feed(o, arrival_us);
+                    if self.gated(&pm.to_odometry_raw(), arrival_us) {
+                        self.feed(pm.to_odometry(), arrival_us);
                     }
                 } else {
                     self.record(arrival_us, "MBOT_ODOMETRY", pm.encode());

@@ -62,6 +62,15 @@ impl PoseMsg {
         }
     }
 
+    /// The message as odometry with its heading as received (not wrapped), for the
+    /// plausibility gate to judge.
+    pub fn to_odometry_raw(&self) -> Odometry {
+        Odometry {
+            time_s: seconds(self.utime),
+            pose: Pose2::new(f64::from(self.x), f64::from(self.y), f64::from(self.theta)),
+        }
+    }
+
     /// The pose as a dead-reckoning sample (for the ODOMETRY channel).
     pub fn to_odometry(&self) -> Odometry {
         let s = self.to_stamped();

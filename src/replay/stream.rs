@@ -144,9 +144,8 @@ impl SensorStream {
                 CourseMessage::Lidar(l) if l.rays.len() > 100 => s.scans.push(l.to_scan()),
                 CourseMessage::Lidar(_) => s.short_scans += 1,
                 CourseMessage::Odometry(p) => {
-                    let o = p.to_odometry();
-                    if gate.check(&o, None).is_ok() {
-                        s.odometry.push(o);
+                    if gate.check(&p.to_odometry_raw(), None).is_ok() {
+                        s.odometry.push(p.to_odometry());
                     }
                 }
                 CourseMessage::TruePose(p) => s.truth.push(p.to_stamped()),

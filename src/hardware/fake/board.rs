@@ -11,7 +11,9 @@
 //! - MBOT_ODOMETRY_RESET sets the published pose.
 //!
 //! Test controls: a fraction of outgoing packets can be corrupted (one random byte
-//! XORed), and the port can be unplugged for a while (the firmware keeps running).
+//! XORed), the port can be unplugged for a while (the firmware keeps running), and
+//! checksum-valid absurd odometry packets can be injected ([`AbsurdOdometry`]), each
+//! right after a loop's genuine MBOT_ODOMETRY.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -44,15 +46,62 @@ pub struct BoardLog {
     pub published_before_timesync: u64,
     /// Packets corrupted on purpose.
     pub corrupted: u64,
+    /// Absurd odometry packets published, by kind.
+    pub injected: Vec<AbsurdOdometry>,
     /// Times the firmware watchdog stopped the motors.
     pub motor_timeouts: u64,
     /// Unix times (s) the port was plugged in.
     pub plugs: Vec<f64>,
 }
 
+/// A checksum-valid MBOT_ODOMETRY packet no robot could send (what a corrupted packet
+/// that passed both 8-bit checksums by chance looks like).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AbsurdOdometry {
+    /// theta NaN, at the loop's utime.
+    NanTheta,
+    /// theta = -2.41e38, at the loop's utime.
+    ThetaOutOfRange,
+    /// x = -4,066,405 m, at the loop's utime.
+    HugeX,
+    /// The pose 1.1 m and 158 degrees away, at the loop's utime.
+    Jump,
+    /// The loop's pose, stamped 5 years ahead.
+    FutureStamp,
+}
+
+impl AbsurdOdometry {
+    /// Every kind.
+    pub const ALL: [AbsurdOdometry; 5] = [
+        AbsurdOdometry::NanTheta,
+        AbsurdOdometry::ThetaOutOfRange,
+        AbsurdOdometry::HugeX,
+        AbsurdOdometry::Jump,
+        AbsurdOdometry::FutureStamp,
+    ];
+
+    /// The genuine packet `p` made absurd.
+    fn apply(self, mut p: Pose2D) -> Pose2D {
+        match self {
+            AbsurdOdometry::NanTheta => p.theta = f32::NAN,
+            AbsurdOdometry::ThetaOutOfRange => p.theta = -2.41e38,
+            AbsurdOdometry::HugeX => p.x = -4_066_405.0,
+            AbsurdOdometry::Jump => {
+                p.x += 1.1;
+                let t = f64::from(p.theta) + 158f64.to_radians();
+                p.theta = crate::geometry::wrap_angle(t) as f32;
+            }
+            AbsurdOdometry::FutureStamp => p.utime += 5 * 365 * 86_400 * 1_000_000,
+        }
+        p
+    }
+}
+
 /// Test controls and the log.
 #[derive(Debug, Default)]
 pub struct BoardControl {
+    /// Absurd odometry packets to publish, one a loop, in order.
+    pub inject: Mutex<std::collections::VecDeque<AbsurdOdometry>>,
     stop: AtomicBool,
     /// Fraction of outgoing packets to corrupt, 0..1.
     pub corrupt_fraction: Mutex<f64>,
@@ -310,19 +359,25 @@ impl Firmware {
             wz: self.applied.angular_radps as f32,
         };
         let battery = 11.1f32;
-        let msgs = [
+        let odometry = Pose2D {
+            utime,
+            x: pose.x as f32,
+            y: pose.y as f32,
+            theta: pose.theta as f32,
+        };
+        let absurd = control
+            .inject
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .pop_front();
+        let mut msgs = vec![
             BoardMessage::Encoders(Encoders {
                 utime,
                 ticks: [ticks[0], ticks[1], 0],
                 delta_ticks: [delta[0] as i32, delta[1] as i32, 0],
                 delta_time: dt as i32,
             }),
-            BoardMessage::Odometry(Pose2D {
-                utime,
-                x: pose.x as f32,
-                y: pose.y as f32,
-                theta: pose.theta as f32,
-            }),
+            BoardMessage::Odometry(odometry),
             BoardMessage::Imu(Imu {
                 utime,
                 gyro: [0.0, 0.0, twist.wz],
@@ -351,6 +406,10 @@ impl Firmware {
                 pwm: [(wl / top) as f32, (wr / top) as f32, 0.0],
             }),
         ];
+        if let Some(kind) = absurd {
+            msgs.insert(2, BoardMessage::Odometry(kind.apply(odometry)));
+            control.with_log(|l| l.injected.push(kind));
+        }
         control.with_log(|l| {
             l.published += msgs.len() as u64;
             if l.timesyncs.is_empty() {
