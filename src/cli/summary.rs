@@ -8,6 +8,12 @@ use crate::run::robot::RobotReport;
 /// Prints the summary of a simulated run or a replay: what ran, the pose errors and
 /// what they are scored against, the filter's states, the exploration.
 pub fn print_metrics(m: &Metrics) {
+    if m.partial {
+        println!(
+            "PARTIAL: stopped by a signal after {} ticks; the figures and files are those so far",
+            m.steps
+        );
+    }
     let task = match m.exploration_state {
         Some(state) => format!("exploration {state:?}"),
         None => format!(
@@ -71,6 +77,22 @@ pub fn print_metrics(m: &Metrics) {
             m.not_scored.as_deref().unwrap_or("no reference")
         ),
     }
+    if let Some(g) = &m.odometry_gate
+        && (g.rejected_total() > 0 || g.resyncs > 0)
+    {
+        println!(
+            "odometry: {} samples rejected as implausible {:?}, {} resyncs",
+            g.rejected_total(),
+            g.rejected,
+            g.resyncs
+        );
+    }
+    if let Some(n) = m.gaps_skipped.filter(|&n| n > 0) {
+        println!(
+            "replay skipped {n} gaps in the stamps ({:.1} s of recording time)",
+            m.gaps_skipped_s.unwrap_or(0.0)
+        );
+    }
     if m.mode == Mode::Localization {
         let l = &m.localization;
         let share = |n: usize| 100.0 * n as f64 / l.scans_weighed.max(1) as f64;
@@ -119,6 +141,10 @@ pub fn print_robot(report: &RobotReport, log: &std::path::Path) {
         c.timesyncs_sent,
         c.commands_sent,
         c.holds
+    );
+    println!(
+        "odometry: {} samples to the stack, {} rejected as implausible {:?}, {} resyncs",
+        c.odometry, c.odometry_rejected, c.odometry_rejected_by, c.odometry_resyncs
     );
     println!(
         "lidar: {} samples, {} failed the check bits, {} implausible; {} turns ({} dropped), {} restarts",

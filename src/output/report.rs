@@ -24,6 +24,7 @@ use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
 use crate::sim::faults::FaultStats;
+use crate::sensor::plausibility::GateCounts;
 use crate::sim::plugin::SimState;
 
 /// Where a run's sensor data came from.
@@ -149,6 +150,10 @@ pub struct LogFacts {
     pub skipped_channels: BTreeMap<String, usize>,
     /// Damaged regions of the log.
     pub damage: Vec<String>,
+    /// What the odometry plausibility gate accepted and rejected.
+    pub odometry_gate: GateCounts,
+    /// Gaps in the log's stamps the replay skipped over, and how long they were, s.
+    pub gaps_skipped: (u64, f64),
 }
 
 /// What the driver knows of a run beyond the app: its name, source, seed and timing.
@@ -186,6 +191,8 @@ pub struct RunFacts {
     /// What the reference poses are, for the summary (`TRUE_POSE`, "the simulator's
     /// truth", "the log's corrected laser poses").
     pub reference: String,
+    /// The run was stopped by a signal before it ended (the outputs are what it had).
+    pub partial: bool,
 }
 
 impl RunFacts {
@@ -208,6 +215,7 @@ impl RunFacts {
             log: None,
             with_faults: false,
             reference: "the reference".into(),
+            partial: false,
         }
     }
 }
@@ -217,6 +225,9 @@ impl RunFacts {
 pub struct Metrics {
     /// Scenario name, or the log's path.
     pub name: String,
+    /// True when a signal (Ctrl-C, SIGTERM) stopped the run before it ended: the
+    /// figures and files are those of the ticks run so far.
+    pub partial: bool,
     /// Where the sensor data came from.
     pub source: Source,
     /// The stack's mode.
@@ -307,6 +318,31 @@ pub struct Metrics {
     /// The log's records read, used and skipped, and why (replay only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub records: Option<RecordCounts>,
+    /// Odometry the plausibility gate accepted and rejected, by reason (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry_gate: Option<GateCounts>,
+    /// Gaps of more than `replay::plugin::MAX_IDLE_S` in the log's stamps that the replay
+    /// skipped over (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gaps_skipped: Option<u64>,
+    /// The recording time those gaps spanned, s (replay only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gaps_skipped_s: Option<f64>,
+}
+
+impl Metrics {
+    /// True when the task failed: a collision, waypoints not all reached, or an
+    /// exploration that did not complete (a replay, which has no task, never fails).
+    pub fn task_failed(&self) -> bool {
+        let collided = self.collisions.is_some_and(|c| c > 0);
+        let exploration = self
+            .exploration_state
+            .is_some_and(|s| s != ExplorationState::Completed);
+        let waypoints = self.exploration_state.is_none()
+            && self.mission_status == MissionStatus::Running
+            && self.waypoints_total > 0;
+        collided || exploration || waypoints
+    }
 }
 
 /// Interpolates `track` at the times of `at` (skipping times outside it).
@@ -370,6 +406,7 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
     let log = facts.log.clone();
     Metrics {
         name: facts.name.clone(),
+        partial: facts.partial,
         source: facts.source,
         mode: facts.mode,
         seed: facts.seed,
@@ -418,7 +455,10 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         short_scans: log.as_ref().map(|l| l.short_scans),
         skipped_channels: log.as_ref().map(|l| l.skipped_channels.clone()),
         damage: log.as_ref().map(|l| l.damage.clone()),
-        records: log.map(|l| l.records),
+        records: log.as_ref().map(|l| l.records.clone()),
+        odometry_gate: log.as_ref().map(|l| l.odometry_gate.clone()),
+        gaps_skipped: log.as_ref().map(|l| l.gaps_skipped.0),
+        gaps_skipped_s: log.map(|l| l.gaps_skipped.1),
     }
 }
 
