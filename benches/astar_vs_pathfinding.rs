@@ -23,11 +23,11 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use botlab::eval::course_suite::{SuiteOptions, run_suite_with};
+use botlab::eval::movingai::{Problem, read_map, read_scen};
 use botlab::mapping::Cell;
 use botlab::planning::astar::AstarConfig;
-use botlab::eval::course_suite::{SuiteOptions, run_suite_with};
 use botlab::planning::grid_search::GridSearch;
-use botlab::eval::movingai::{Problem, read_map, read_scen};
 use botlab::planning::passability::{DIAGONAL, MOVES, PassabilityGrid, STRAIGHT};
 use pathfinding::prelude::astar;
 

@@ -126,7 +126,8 @@ pub const DEFAULT_STACK_RON: &str = include_str!("../assets/stacks/default.ron")
 /// The default stack as plain RON, one field a line.
 pub fn default_stack_plain() -> String {
     let pretty = ron::ser::PrettyConfig::new().indentor("    ".to_string());
-    ron::ser::to_string_pretty(&StackConfig::default(), pretty).expect("the stack serializes") + "\n"
+    ron::ser::to_string_pretty(&StackConfig::default(), pretty).expect("the stack serializes")
+        + "\n"
 }
 
 #[cfg(test)]
@@ -155,11 +156,22 @@ mod tests {
         // Every field is written out (a field left out would load as its default and
         // pass the equality above unseen).
         let (mut written, mut all) = (Vec::new(), Vec::new());
-        paths(&ron::from_str::<ron::Value>(DEFAULT_STACK_RON).unwrap(), "", &mut written);
-        paths(&ron::from_str::<ron::Value>(&default_stack_plain()).unwrap(), "", &mut all);
+        paths(
+            &ron::from_str::<ron::Value>(DEFAULT_STACK_RON).unwrap(),
+            "",
+            &mut written,
+        );
+        paths(
+            &ron::from_str::<ron::Value>(&default_stack_plain()).unwrap(),
+            "",
+            &mut all,
+        );
         written.sort();
         all.sort();
         assert_eq!(written, all);
-        assert!(DEFAULT_STACK_RON.matches("//").count() > 30, "the fields are commented");
+        assert!(
+            DEFAULT_STACK_RON.matches("//").count() > 30,
+            "the fields are commented"
+        );
     }
 }

@@ -33,7 +33,11 @@ fn scenario(dir: &Path, name: &str, laps: u32, duration_s: f64) -> PathBuf {
 /// `run` does not write), and a file that is not botlab's.
 fn prefill_stale(out: &Path) {
     std::fs::create_dir_all(out).unwrap();
-    std::fs::write(out.join("metrics.json"), r#"{"name": "stale", "partial": false}"#).unwrap();
+    std::fs::write(
+        out.join("metrics.json"),
+        r#"{"name": "stale", "partial": false}"#,
+    )
+    .unwrap();
     std::fs::write(out.join("map.png"), "stale").unwrap();
     std::fs::write(out.join("slam.log"), "stale").unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
@@ -49,8 +53,19 @@ fn assert_no_stale_files(out: &Path, name: &str) {
     assert_eq!(m["name"], name);
     assert_ne!(std::fs::read(out.join("map.png")).unwrap(), b"stale");
     assert!(!out.join("slam.log").exists(), "a stale slam.log survived");
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
-    for f in ["slam.tum", "truth.tum", "odometry.tum", "map.map", "map.pgm", "map.yaml", "localization.csv"] {
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    for f in [
+        "slam.tum",
+        "truth.tum",
+        "odometry.tum",
+        "map.map",
+        "map.pgm",
+        "map.yaml",
+        "localization.csv",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
 }

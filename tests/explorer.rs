@@ -5,8 +5,8 @@ mod common;
 
 use botlab::exploration::ExplorationState;
 use botlab::output::report::Metrics;
-use botlab::run::sim::{RunOptions, run_scenario};
 use botlab::run::scenario::Scenario;
+use botlab::run::sim::{RunOptions, run_scenario};
 
 fn explore(rel: &str, seed: u64) -> Metrics {
     let scenario = Scenario::load(&common::root().join(rel)).expect("scenario loads");

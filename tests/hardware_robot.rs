@@ -502,7 +502,12 @@ fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_i
     let board = rig.board.control.clone();
     let script = std::thread::spawn(move || {
         let deadline = std::time::Instant::now() + Duration::from_secs(30);
-        while !board.log().commands.iter().any(|c| c.1 != 0.0 || c.2 != 0.0) {
+        while !board
+            .log()
+            .commands
+            .iter()
+            .any(|c| c.1 != 0.0 || c.2 != 0.0)
+        {
             if std::time::Instant::now() > deadline {
                 return;
             }
@@ -532,8 +537,18 @@ fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_i
         c.odometry_rejected_by,
         c.odometry_resyncs
     );
-    for reason in ["non_finite", "theta_range", "position_range", "jump", "host_clock"] {
-        assert_eq!(c.odometry_rejected_by.get(reason).copied(), Some(n), "{reason}");
+    for reason in [
+        "non_finite",
+        "theta_range",
+        "position_range",
+        "jump",
+        "host_clock",
+    ] {
+        assert_eq!(
+            c.odometry_rejected_by.get(reason).copied(),
+            Some(n),
+            "{reason}"
+        );
     }
     assert_eq!((c.odometry_rejected, c.odometry_resyncs), (5 * n, 0));
     // The laps were completed, and the estimate never jumped more than 0.1 m.
@@ -543,7 +558,10 @@ fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_i
         .windows(2)
         .map(|w| w[0].pose.distance(&w[1].pose))
         .fold(0.0, f64::max);
-    eprintln!("absurd: largest step of the estimate {worst:.4} m over {} scans", est.len());
+    eprintln!(
+        "absurd: largest step of the estimate {worst:.4} m over {} scans",
+        est.len()
+    );
     assert!(worst <= 0.1, "the estimate jumped {worst} m");
     // The log holds the absurd packets as received; replay gates them the same way (the
     // stamps 5 years ahead as far from their neighbours) and its tick count is bounded

@@ -8,9 +8,9 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use botlab::config::StackConfig;
-use botlab::run::replay::{ReplayOptions, replay};
 use botlab::replay::open::{LogOptions, open_log};
 use botlab::replay::stream::{ScanTiming, SensorStream};
+use botlab::run::replay::{ReplayOptions, replay};
 
 fn botlab(args: &[&str], cwd: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_botlab"))
@@ -34,7 +34,11 @@ fn the_embedded_default_runs_from_any_directory() {
     let o = botlab(&["run", "--quiet", "--out", "o"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join("o/metrics.json").exists());
-    assert!(stdout(&o).contains("exploration Completed"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("exploration Completed"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
@@ -43,7 +47,13 @@ fn a_scenario_asset_resolves_beside_the_scenario_and_errors_name_both() {
     let scenarios = common::root().join("scenarios");
     // From another directory, a shipped scenario still finds ../assets beside it.
     let o = botlab(
-        &["run", scenarios.join("smoke.ron").to_str().unwrap(), "--quiet", "--out", "o"],
+        &[
+            "run",
+            scenarios.join("smoke.ron").to_str().unwrap(),
+            "--quiet",
+            "--out",
+            "o",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -62,7 +72,14 @@ fn a_scenario_asset_resolves_beside_the_scenario_and_errors_name_both() {
 #[test]
 fn a_file_that_is_not_a_log_is_refused_naming_what_was_expected() {
     let dir = common::scratch("not_a_log");
-    let o = botlab(&["replay", common::root().join("README.md").to_str().unwrap(), "--quiet"], &dir);
+    let o = botlab(
+        &[
+            "replay",
+            common::root().join("README.md").to_str().unwrap(),
+            "--quiet",
+        ],
+        &dir,
+    );
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
     assert!(e.contains("README.md: not a log botlab reads"), "{e}");
@@ -73,10 +90,22 @@ fn a_file_that_is_not_a_log_is_refused_naming_what_was_expected() {
 fn a_pose_channel_asked_for_and_absent_is_an_error() {
     let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
     let dir = common::scratch("no_such_channel");
-    let o = botlab(&["replay", log.to_str().unwrap(), "--poses", "NOSUCH", "--quiet"], &dir);
+    let o = botlab(
+        &[
+            "replay",
+            log.to_str().unwrap(),
+            "--poses",
+            "NOSUCH",
+            "--quiet",
+        ],
+        &dir,
+    );
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
-    assert!(e.contains("--poses NOSUCH") && e.contains("TRUE_POSE"), "{e}");
+    assert!(
+        e.contains("--poses NOSUCH") && e.contains("TRUE_POSE"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -121,7 +150,10 @@ fn plan_reads_the_ros_map_botlab_wrote_and_prints_millimetres() {
         assert!(out.lines().count() >= 2, "{out}");
         for line in out.lines() {
             let ok = line.split(' ').all(|v| {
-                let (int, frac) = v.trim_start_matches('-').split_once('.').unwrap_or(("", ""));
+                let (int, frac) = v
+                    .trim_start_matches('-')
+                    .split_once('.')
+                    .unwrap_or(("", ""));
                 !int.is_empty() && frac.len() == 3 && v.parse::<f64>().is_ok()
             });
             assert!(ok, "{file}: not millimetres: {line}");
@@ -170,7 +202,10 @@ fn quantised_carmen_stamps_keep_every_scan_in_file_order() {
     );
     assert_eq!(log.stream.scans.len(), 120);
     let times: Vec<f64> = log.stream.scans.iter().map(|s| s.time_s).collect();
-    assert!(times.windows(2).all(|w| w[1] > w[0]), "times increase in file order");
+    assert!(
+        times.windows(2).all(|w| w[1] > w[0]),
+        "times increase in file order"
+    );
     let opts = ReplayOptions {
         stack: StackConfig::default(),
         map: None,
@@ -182,8 +217,14 @@ fn quantised_carmen_stamps_keep_every_scan_in_file_order() {
     let m = replay(&path, log, &opts).unwrap();
     assert_eq!(m.scans, 120, "every scan replayed");
     assert_eq!(m.records.as_ref().unwrap().used["scans"], 120);
-    assert!(m.retimed_reference.is_none(), "no TRUE_POSE to re-time in a CARMEN log");
-    assert_eq!(m.scored_against.as_deref(), Some("the log's corrected laser poses"));
+    assert!(
+        m.retimed_reference.is_none(),
+        "no TRUE_POSE to re-time in a CARMEN log"
+    );
+    assert_eq!(
+        m.scored_against.as_deref(),
+        Some("the log's corrected laser poses")
+    );
 }
 
 /// `%g` with 6 significant digits, as C's printf writes it.
@@ -228,8 +269,13 @@ fn an_estimate_in_its_own_frame_is_also_scored_after_aligning_the_first_pose() {
     };
     let m = replay(&path, s, &opts).unwrap();
     let raw = m.pose_error_mean_m.unwrap();
-    let aligned = m.aligned_first_pose.expect("frames differ: an aligned score");
-    assert!(raw > 0.5, "the raw score measures the frames' offset: {raw}");
+    let aligned = m
+        .aligned_first_pose
+        .expect("frames differ: an aligned score");
+    assert!(
+        raw > 0.5,
+        "the raw score measures the frames' offset: {raw}"
+    );
     assert!(aligned.first_pose_offset_m > 0.5, "{aligned:?}");
     assert!(aligned.pose_error_mean_m < 0.05, "{aligned:?}");
 }
@@ -250,13 +296,22 @@ fn mapping_mode_is_not_scored_against_its_own_input_and_localization_reports_los
     let path = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
     let m = replay(&path, drive_square(), &opts(stack, "mapping", None)).unwrap();
     assert!(m.pose_error_mean_m.is_none() && m.scored_against.is_none());
-    assert!(m.not_scored.as_deref().unwrap().contains("mapping"), "{:?}", m.not_scored);
+    assert!(
+        m.not_scored.as_deref().unwrap().contains("mapping"),
+        "{:?}",
+        m.not_scored
+    );
     // Localization on another arena's map: the scans Lost are counted and printed.
-    let wrong = botlab::mapping::map_file::read_map(&common::root().join("assets/hex_arena.map"))
-        .unwrap();
+    let wrong =
+        botlab::mapping::map_file::read_map(&common::root().join("assets/hex_arena.map")).unwrap();
     let mut stack = StackConfig::default();
     stack.mode = botlab::core::Mode::Localization;
-    let m = replay(&path, drive_square(), &opts(stack, "wrong_map", Some(wrong))).unwrap();
+    let m = replay(
+        &path,
+        drive_square(),
+        &opts(stack, "wrong_map", Some(wrong)),
+    )
+    .unwrap();
     let l = &m.localization;
     assert_eq!(l.scans_weighed, m.scans as usize, "{l:?}");
     assert!(l.scans_lost > 0 && !l.lost_at_s.is_empty(), "{l:?}");
@@ -267,7 +322,10 @@ fn mapping_mode_is_not_scored_against_its_own_input_and_localization_reports_los
             "--mode",
             "localization",
             "--map",
-            common::root().join("assets/hex_arena.map").to_str().unwrap(),
+            common::root()
+                .join("assets/hex_arena.map")
+                .to_str()
+                .unwrap(),
             "--quiet",
             "--out",
             dir.join("cli").to_str().unwrap(),
@@ -301,7 +359,11 @@ fn the_intel_log_replays_with_the_defaults() {
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("map sized to the log"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("map sized to the log"),
+        "{}",
+        stderr(&o)
+    );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("o/metrics.json")).unwrap())
             .unwrap();
@@ -309,7 +371,13 @@ fn the_intel_log_replays_with_the_defaults() {
     assert_eq!(m["records"]["used"]["scans"].as_u64(), Some(910));
     let rel = common::shared_data("carmen/intel.relations");
     let o = botlab(
-        &["relations", "o/slam.tum", rel.to_str().unwrap(), "--time-offset", "976052857.337"],
+        &[
+            "relations",
+            "o/slam.tum",
+            rel.to_str().unwrap(),
+            "--time-offset",
+            "976052857.337",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
@@ -337,10 +405,18 @@ fn the_map_grows_only_for_logs_that_leave_the_default_arena() {
         "botlab/logs/sweep_convex_10mx10m_5cm_offcenter.log",
     ] {
         let log = open_log(&common::shared_data(rel), &opts).unwrap();
-        assert!(log.fit_map(&map).is_none(), "{rel}: the course arena's 10 m map holds it");
+        assert!(
+            log.fit_map(&map).is_none(),
+            "{rel}: the course arena's 10 m map holds it"
+        );
     }
     let intel = open_log(&common::shared_data("carmen/intel.gfs.log"), &opts).unwrap();
-    let (grown, why) = intel.fit_map(&map).expect("the Intel lab needs more than 10 m");
-    assert!(grown.size_m >= 50.0 && grown.size_m % 5.0 == 0.0, "{grown:?}");
+    let (grown, why) = intel
+        .fit_map(&map)
+        .expect("the Intel lab needs more than 10 m");
+    assert!(
+        grown.size_m >= 50.0 && grown.size_m % 5.0 == 0.0,
+        "{grown:?}"
+    );
     assert!(why.contains("map sized to the log"), "{why}");
 }

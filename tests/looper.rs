@@ -9,8 +9,8 @@ use botlab::geometry::StampedPose;
 use botlab::localization::config::FilterConfig;
 use botlab::output::metrics::error_stats;
 use botlab::output::tum::read_tum;
-use botlab::run::sim::{RunOptions, build_scenario_app, run_scenario};
 use botlab::run::scenario::Scenario;
+use botlab::run::sim::{RunOptions, build_scenario_app, run_scenario};
 
 fn load(rel: &str) -> Scenario {
     Scenario::load(&common::root().join(rel)).expect("scenario loads")
@@ -84,7 +84,10 @@ fn report_models_are_selectable_and_run_the_whole_lap() {
             ..FilterConfig::report()
         }
     );
-    assert_ne!(used, scenario.stack.filter, "the smoke scenario must not already use them");
+    assert_ne!(
+        used, scenario.stack.filter,
+        "the smoke scenario must not already use them"
+    );
     let run = |opts: &RunOptions, tag: &str| {
         let out = common::scratch(tag);
         let m = run_scenario(

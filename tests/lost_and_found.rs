@@ -6,8 +6,8 @@
 mod common;
 
 use botlab::output::report::Metrics;
-use botlab::run::sim::{RunOptions, run_scenario};
 use botlab::run::scenario::Scenario;
+use botlab::run::sim::{RunOptions, run_scenario};
 
 /// One row of `localization.csv`.
 #[derive(Debug)]
@@ -208,7 +208,11 @@ fn looper_with_lidar_dropout_spurious_ranges_and_new_obstacles_completes_on_trac
     assert_eq!(format!("{:?}", m.mission_status), "Completed");
     assert_eq!(m.waypoints_reached, 8);
     assert_eq!(m.collisions, Some(0));
-    assert!(m.pose_error_mean_m.unwrap() < 0.05, "{}", m.pose_error_mean_m.unwrap());
+    assert!(
+        m.pose_error_mean_m.unwrap() < 0.05,
+        "{}",
+        m.pose_error_mean_m.unwrap()
+    );
     // The stack kept tracking: the faults are not mistaken for being lost.
     assert!(m.localization.lost_at_s.is_empty());
     assert_eq!(m.localization.injected_particles, 0);

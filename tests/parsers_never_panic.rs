@@ -15,11 +15,11 @@ mod parser_harness;
 use std::path::PathBuf;
 
 use botlab::geometry::{Pose2, StampedPose};
+use botlab::lcm::log::{LogReader, ReadMode};
+use botlab::lcm::log_io::LogWriter;
 use botlab::mapping::map_file::{format_map, parse_map_bytes, read_map};
 use botlab::mapping::ros_map::{parse_pgm_yaml, read_pgm_yaml, write_pgm_yaml};
 use botlab::mapping::{GridGeometry, OccupancyGrid};
-use botlab::lcm::log::{LogReader, ReadMode};
-use botlab::lcm::log_io::LogWriter;
 use botlab::replay::recording::{Recording, recording_to_string};
 use botlab::sensor::{Beam, Odometry, Scan};
 use parser_harness::{ALL, Parser, check};

@@ -79,7 +79,10 @@ fn every_segment_of_every_course_plan_keeps_the_radius_from_obstacle_squares() {
                 continue;
             };
             let w = simplify(&distances, RADIUS_M, &path);
-            assert!(path_is_clear(&distances, RADIUS_M, &w), "{map_file} {pair:?}");
+            assert!(
+                path_is_clear(&distances, RADIUS_M, &w),
+                "{map_file} {pair:?}"
+            );
             planned += 1;
             let (d, at) = min_segment_clearance(&grid, &w);
             println!(
@@ -99,5 +102,9 @@ fn every_segment_of_every_course_plan_keeps_the_radius_from_obstacle_squares() {
     }
     println!("{planned} plans, smallest segment clearance {overall:.4} m");
     assert!(planned >= 10, "only {planned} queries planned");
-    assert!(failures.is_empty(), "segments too close:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "segments too close:\n{}",
+        failures.join("\n")
+    );
 }

@@ -4,11 +4,9 @@
 
 use std::path::PathBuf;
 
+use botlab::eval::course_suite::{SuiteOptions, parse_poses, run_map, run_suite, run_suite_with};
 use botlab::mapping::map_file::read_map;
 use botlab::planning::astar::AstarConfig;
-use botlab::eval::course_suite::{
-    SuiteOptions, parse_poses, run_map, run_suite, run_suite_with,
-};
 
 /// The suite's folder; fails with a clear message when the shared data is absent.
 fn data_dir() -> PathBuf {

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use botlab::planning::grid_search::GridSearch;
 use botlab::eval::movingai::{read_map, read_scen};
+use botlab::planning::grid_search::GridSearch;
 
 #[test]
 fn astar_reproduces_every_optimal_length() {

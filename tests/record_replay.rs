@@ -5,9 +5,9 @@
 mod common;
 
 use botlab::replay::recording::read_recording;
-use botlab::run::sim::{RunOptions, run_scenario};
 use botlab::run::replay::{ReplayOptions, replay};
 use botlab::run::scenario::Scenario;
+use botlab::run::sim::{RunOptions, run_scenario};
 
 #[test]
 fn recorded_looper_replays_to_identical_slam_tum() {

@@ -64,7 +64,8 @@ fn shift_one_odometry(log: &Path, out: &Path, which: usize, shift_us: i64) {
             if seen == which {
                 let mut p = PoseMsg::decode(e.data).unwrap();
                 p.utime += shift_us;
-                w.write_event(e.timestamp_us, &e.channel, &p.encode()).unwrap();
+                w.write_event(e.timestamp_us, &e.channel, &p.encode())
+                    .unwrap();
                 seen += 1;
                 continue;
             }
@@ -88,14 +89,24 @@ fn a_course_log_with_one_odometry_five_years_late_replays_in_the_clean_logs_tick
     assert_eq!(s.odometry_gate.rejected_total(), 1, "{:?}", s.odometry_gate);
     assert_eq!(s.odometry_gate.rejected.get("stamp_gap"), Some(&1));
     assert_eq!(s.odometry.len() + 1, clean.odometry.len());
-    assert_eq!(clean.odometry_gate.rejected_total(), 0, "{:?}", clean.odometry_gate);
+    assert_eq!(
+        clean.odometry_gate.rejected_total(),
+        0,
+        "{:?}",
+        clean.odometry_gate
+    );
     let (clean_limit, limit) = (replay_tick_limit(&clean), replay_tick_limit(&s));
     let (ticks, ended) = replay_ticks(s, 100);
     let (clean_ticks, _) = replay_ticks(clean, 100);
-    eprintln!("5 years late: {ticks} ticks (limit {limit}); clean log {clean_ticks} (limit {clean_limit})");
+    eprintln!(
+        "5 years late: {ticks} ticks (limit {limit}); clean log {clean_ticks} (limit {clean_limit})"
+    );
     assert_eq!(ended, Ended::SourceFinished);
     assert_eq!(limit, clean_limit);
-    assert!(ticks <= clean_ticks + 1, "{ticks} ticks against {clean_ticks}");
+    assert!(
+        ticks <= clean_ticks + 1,
+        "{ticks} ticks against {clean_ticks}"
+    );
 }
 
 /// A stamp near `t`, or (one time in four) an absurd one.
@@ -206,6 +217,8 @@ fn every_replay_of_random_stamps_ends_within_the_bound_of_its_record_counts() {
         worst = worst.max(ticks as f64 / records as f64);
         replayed += 1;
     }
-    eprintln!("{replayed} random logs replayed ({empty} had nothing to replay); at most {worst:.2} ticks per record");
+    eprintln!(
+        "{replayed} random logs replayed ({empty} had nothing to replay); at most {worst:.2} ticks per record"
+    );
     assert!(replayed >= 30, "only {replayed} replayed");
 }

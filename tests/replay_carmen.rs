@@ -5,10 +5,10 @@
 
 mod common;
 
-use botlab::replay::carmen::{LaserSource, read_carmen};
 use botlab::eval::relations::{
     INTEL_TIME_OFFSET_S, MATCH_TOLERANCE_S, read_relations, score_relations,
 };
+use botlab::replay::carmen::{LaserSource, read_carmen};
 
 #[test]
 fn intel_log_has_the_readme_counts_and_geometry() {

@@ -8,9 +8,9 @@
 mod common;
 
 use botlab::config::StackConfig;
+use botlab::output::report::Metrics;
 use botlab::replay::retime::retime_bursts;
 use botlab::replay::stream::{ScanTiming, SensorStream};
-use botlab::output::report::Metrics;
 use botlab::run::replay::{ReplayOptions, replay};
 
 fn run(timing: ScanTiming, name: &str) -> Metrics {

@@ -4,8 +4,8 @@
 
 mod common;
 
-use botlab::core::Mode;
 use botlab::config::StackConfig;
+use botlab::core::Mode;
 use botlab::geometry::StampedPose;
 use botlab::mapping::map_file::read_map;
 use botlab::output::coverage::occupied_agreement;

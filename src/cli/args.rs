@@ -255,7 +255,6 @@ pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
     Ok((p(x)?, p(y)?))
 }
 
-
 /// A count flag: a whole number of at least 1 (`--particles 0` is refused at the flag).
 pub fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {

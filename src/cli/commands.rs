@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
 
-use super::args::{Models, ModeArg, ReplayArgs, RobotArgs, RobotTaskArg};
+use super::args::{ModeArg, Models, ReplayArgs, RobotArgs, RobotTaskArg};
 use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
@@ -16,8 +16,8 @@ use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_me
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
 use crate::run::replay::{ReplayOptions, replay_until};
-use crate::run::sim::{RunOptions, run_scenario_until};
 use crate::run::scenario::Scenario;
+use crate::run::sim::{RunOptions, run_scenario_until};
 
 /// The exit codes of `botlab` (README, Commands).
 pub mod exit {
@@ -99,7 +99,11 @@ impl From<ModeArg> for Mode {
 }
 
 /// `botlab run`: a scenario (default: the embedded one) in simulation.
-pub fn run(scenario: Option<PathBuf>, opts: RunOptions, threads: Option<usize>) -> Result<ExitCode> {
+pub fn run(
+    scenario: Option<PathBuf>,
+    opts: RunOptions,
+    threads: Option<usize>,
+) -> Result<ExitCode> {
     set_threads(threads)?;
     let scenario = match scenario {
         Some(p) => Scenario::load(&p)?,
@@ -273,7 +277,9 @@ pub fn relations(trajectory: &Path, relations: &Path, time_offset: f64) -> Resul
     if score.count == 0 {
         // A mean over nothing is no score: say why none matched.
         let span = |ts: &mut dyn Iterator<Item = f64>| {
-            ts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| (a.min(t), b.max(t)))
+            ts.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                (a.min(t), b.max(t))
+            })
         };
         let (t0, t1) = span(&mut track.iter().map(|p| p.t + time_offset));
         let (r0, r1) = span(&mut rel.iter().flat_map(|r| [r.t1, r.t2]));

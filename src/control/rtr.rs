@@ -74,7 +74,10 @@ impl RtrConfig {
                 self.max_drive_heading_error_rad,
             ),
         ])?;
-        crate::core::config_file::require_non_negative(&[("search_turn_radps", self.search_turn_radps)])
+        crate::core::config_file::require_non_negative(&[(
+            "search_turn_radps",
+            self.search_turn_radps,
+        )])
     }
 }
 

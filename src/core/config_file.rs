@@ -70,10 +70,7 @@ pub fn read_config_text(path: &Path) -> Result<String, ConfigError> {
 }
 
 /// Parses RON text; the error names `file`, the line and the column.
-pub fn parse_ron<T: serde::de::DeserializeOwned>(
-    text: &str,
-    file: &str,
-) -> Result<T, ConfigError> {
+pub fn parse_ron<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, ConfigError> {
     ron::from_str(text).map_err(|e| ConfigError::Parse {
         file: file.to_string(),
         line: e.span.start.line,
@@ -81,4 +78,3 @@ pub fn parse_ron<T: serde::de::DeserializeOwned>(
         message: e.code.to_string(),
     })
 }
-

@@ -11,9 +11,9 @@
 
 use std::fmt;
 
-use crate::planning::astar::NoPathReason;
 use super::course_suite::PosePair;
 use crate::mapping::map_file::format_cpp_double;
+use crate::planning::astar::NoPathReason;
 
 /// The outcome of one pair.
 #[derive(Clone, Debug, PartialEq)]

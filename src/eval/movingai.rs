@@ -12,8 +12,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::planning::passability::PassabilityGrid;
 use crate::mapping::Cell;
+use crate::planning::passability::PassabilityGrid;
 
 /// Why a benchmark file could not be read.
 #[derive(Debug, thiserror::Error)]

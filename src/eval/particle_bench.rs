@@ -16,15 +16,15 @@ use bevy_ecs::schedule::LogLevel;
 
 use crate::config::StackConfig;
 use crate::core::PreparedScan;
+use crate::eval::report_baseline::{BaselineFilter, Trig};
+use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::config::FilterConfig;
 use crate::localization::sensor_model::LikelihoodKernel;
-use crate::geometry::{Pose2, StampedPose, interpolate_track};
-use crate::eval::report_baseline::{BaselineFilter, Trig};
-use crate::sensor::scan_points::ScanPoints;
 use crate::mapping::plugin::OccupancyMap;
 use crate::replay::stream::{ScanTiming, SensorStream};
 use crate::run::replay::{ReplayOptions, build_replay_app};
 use crate::run::tick_loop::{Clock, StopWhen, run_loop};
+use crate::sensor::scan_points::ScanPoints;
 
 /// Scans run before timing, so the map exists.
 const WARM_UP_SCANS: usize = 20;

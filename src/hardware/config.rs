@@ -10,11 +10,11 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::encoder_odometry::EncoderConfig;
-use crate::sensor::plausibility::PlausibilityConfig;
 use crate::config::StackConfig;
 use crate::core::config_file::require_positive;
-use crate::geometry::Pose2;
 use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
+use crate::geometry::Pose2;
+use crate::sensor::plausibility::PlausibilityConfig;
 use crate::sim::diff_drive::RobotConfig;
 
 /// Where the stack's odometry comes from.

@@ -47,7 +47,10 @@ impl EncoderConfig {
                 return Err(format!("{name} must be 1 or -1 (got {p})"));
             }
         }
-        crate::core::config_file::require_positive(&[("counts_per_wheel_rev", self.counts_per_wheel_rev)])
+        crate::core::config_file::require_positive(&[(
+            "counts_per_wheel_rev",
+            self.counts_per_wheel_rev,
+        )])
     }
 }
 

@@ -10,8 +10,8 @@ use crossbeam_channel::Receiver;
 
 use super::ports::{Device, HwEvent, Shared};
 use super::safety::now_us;
-use crate::core::{CommandOut, PoseEstimate, SensorInbox};
 use crate::core::schedule::{RobotSystems, Tick};
+use crate::core::{CommandOut, PoseEstimate, SensorInbox};
 
 /// The link to the serial threads.
 #[derive(Resource)]

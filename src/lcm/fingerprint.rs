@@ -159,9 +159,7 @@ mod tests {
     use super::*;
     use crate::lcm::codec::LcmMessage;
     use crate::lcm::lidar::LidarMsg;
-    use crate::lcm::slam_types::{
-        OccupancyGridMsg, ParticleMsg, ParticlesMsg, RobotPathMsg,
-    };
+    use crate::lcm::slam_types::{OccupancyGridMsg, ParticleMsg, ParticlesMsg, RobotPathMsg};
     use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
 
     fn assets() -> BTreeMap<String, Vec<Member>> {

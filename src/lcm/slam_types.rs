@@ -6,11 +6,11 @@
 //! `assets/lcmtypes/*.lcm`. Nested structs (`particle_t`, `pose_xyt_t` inside arrays) are
 //! encoded without their fingerprints, as LCM does.
 
-use crate::mapping::grid::{GridGeometry, OccupancyGrid};
 use crate::lcm::codec::{
     DecodeError, Decoder, Encoder, LcmMessage, decode_stamped_list, encode_stamped_list,
 };
 use crate::lcm::types::PoseMsg;
+use crate::mapping::grid::{GridGeometry, OccupancyGrid};
 
 /// Bytes of one nested `pose_xyt_t` (no fingerprint).
 const POSE_BYTES: usize = 8 + 3 * 4;

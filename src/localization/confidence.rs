@@ -11,10 +11,10 @@ use super::free_space::FreeSpace;
 use super::particles::Particles;
 use super::quality::{FilterQuality, scan_fit, spread};
 use super::recovery::{LikelihoodAverages, RecoveryConfig, StateMachine};
-use crate::sensor::scan_points::ScanPoints;
 use crate::core::LocalizationState;
 use crate::mapping::OccupancyGrid;
 use crate::mapping::distance_grid::distance_transform;
+use crate::sensor::scan_points::ScanPoints;
 
 /// See the module doc.
 #[derive(Clone, Debug, Default)]

@@ -331,7 +331,12 @@ pub struct LocalizationPlugin {
 impl LocalizationPlugin {
     /// The filter with `f`: particles around `start`, or, for a global start (`map`
     /// given), over the map's free space.
-    pub fn new(f: &FilterConfig, start: Pose2, global_on: Option<&OccupancyGrid>, seed: u64) -> Self {
+    pub fn new(
+        f: &FilterConfig,
+        start: Pose2,
+        global_on: Option<&OccupancyGrid>,
+        seed: u64,
+    ) -> Self {
         if let Some(map) = global_on {
             let free = FreeSpace::new(map, f.recovery.clearance_m);
             let mut rng = stream(seed, 0, PURPOSE_INJECT, 0);

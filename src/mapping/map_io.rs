@@ -46,7 +46,11 @@ impl MapFormat {
         let is_yaml = String::from_utf8_lossy(head)
             .lines()
             .any(|l| l.trim_start().starts_with("image:"));
-        if is_yaml { Self::RosYaml } else { Self::CourseMap }
+        if is_yaml {
+            Self::RosYaml
+        } else {
+            Self::CourseMap
+        }
     }
 }
 

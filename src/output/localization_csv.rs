@@ -187,7 +187,10 @@ mod tests {
         let truth = [at(0.0, 0.0), at(1.0, 0.0)];
         let m = summarize(&FilterHealth::default(), &rows, &estimates, &truth);
         assert_eq!(m.scans_not_tracking, 1);
-        assert_eq!((m.scans_weighed, m.scans_lost, m.scans_searching), (rows.len(), 1, 0));
+        assert_eq!(
+            (m.scans_weighed, m.scans_lost, m.scans_searching),
+            (rows.len(), 1, 0)
+        );
         assert_eq!(m.injection_scans, 1);
         assert!((m.tracking_error_mean_m.unwrap() - 0.02).abs() < 1e-12);
         assert!((m.neff_fraction_mean - 0.5).abs() < 1e-12);

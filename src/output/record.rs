@@ -4,10 +4,10 @@
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
+use crate::core::schedule::{RobotSystems, Tick};
 use crate::core::{PoseEstimate, SensorInbox};
 use crate::geometry::StampedPose;
 use crate::localization::plugin::{FilterHealth, FilterQuality};
-use crate::core::schedule::{RobotSystems, Tick};
 
 /// Everything recorded during a run, time-sorted.
 #[derive(Resource, Clone, Debug, Default)]

@@ -23,8 +23,8 @@ use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, ParticleSet};
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
-use crate::sim::faults::FaultStats;
 use crate::sensor::plausibility::GateCounts;
+use crate::sim::faults::FaultStats;
 use crate::sim::plugin::SimState;
 
 /// Where a run's sensor data came from.
@@ -127,7 +127,10 @@ impl RecordCounts {
             if m.is_empty() {
                 "none".to_string()
             } else {
-                m.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", ")
+                m.iter()
+                    .map(|(k, v)| format!("{v} {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             }
         };
         format!(
@@ -386,23 +389,30 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
                 odometry_error_max_m: o.max_m,
             }
         });
-    let retimed_reference = facts.retimed_reference.as_ref().filter(|_| scored).map(|truth| {
-        let (s, o) = (
-            error_stats(&record.estimates, truth),
-            error_stats(&odometry_at_estimates, truth),
-        );
-        RetimedScore {
-            pose_error_mean_m: s.mean_m,
-            pose_error_max_m: s.max_m,
-            odometry_error_mean_m: o.mean_m,
-            odometry_error_max_m: o.max_m,
-        }
-    });
+    let retimed_reference = facts
+        .retimed_reference
+        .as_ref()
+        .filter(|_| scored)
+        .map(|truth| {
+            let (s, o) = (
+                error_stats(&record.estimates, truth),
+                error_stats(&odometry_at_estimates, truth),
+            );
+            RetimedScore {
+                pose_error_mean_m: s.mean_m,
+                pose_error_max_m: s.max_m,
+                odometry_error_mean_m: o.mean_m,
+                odometry_error_max_m: o.max_m,
+            }
+        });
     let mission = w.resource::<Mission>();
     let explorer = w.resource::<Exploration>().0.as_ref();
     let sim = w.get_resource::<SimState>();
     let map = &w.resource::<OccupancyMap>().grid;
-    let health = w.get_resource::<FilterHealth>().cloned().unwrap_or_default();
+    let health = w
+        .get_resource::<FilterHealth>()
+        .cloned()
+        .unwrap_or_default();
     let log = facts.log.clone();
     Metrics {
         name: facts.name.clone(),

@@ -34,8 +34,8 @@ pub fn write_tum(path: &Path, track: &[StampedPose]) -> std::io::Result<()> {
 /// Reads a TUM trajectory (the heading from the quaternion's z and w); the error names
 /// the file and line.
 pub fn read_tum(path: &Path) -> Result<Vec<StampedPose>, String> {
-    let text =
-        crate::core::text_file::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = crate::core::text_file::read_to_string(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     parse_tum(&text, &path.display().to_string())
 }
 

@@ -5,8 +5,8 @@
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
-use super::astar::{AstarPlanner, NoPathReason};
 use super::astar::AstarConfig;
+use super::astar::{AstarPlanner, NoPathReason};
 use super::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
 use super::simplify::{path_is_clear, simplify};
 use crate::control::Waypoint;

@@ -234,12 +234,17 @@ mod tests {
         let lo = (1.0, 1.0);
         // Passing beside the square, through it, ending short of it, and past a corner.
         assert!((segment_square_distance((0.0, 0.5), (3.0, 0.5), lo, 1.0) - 0.5).abs() < 1e-12);
-        assert_eq!(segment_square_distance((0.0, 1.5), (3.0, 1.5), lo, 1.0), 0.0);
+        assert_eq!(
+            segment_square_distance((0.0, 1.5), (3.0, 1.5), lo, 1.0),
+            0.0
+        );
         assert!((segment_square_distance((0.0, 1.5), (0.25, 1.5), lo, 1.0) - 0.75).abs() < 1e-12);
         let d = segment_square_distance((0.0, 1.0), (1.0, 0.0), lo, 1.0);
         assert!((d - 0.5f64.sqrt()).abs() < 1e-12, "{d}");
         // A degenerate segment is a point.
-        assert!((segment_square_distance((3.0, 3.0), (3.0, 3.0), lo, 1.0) - 2f64.sqrt()).abs() < 1e-12);
+        assert!(
+            (segment_square_distance((3.0, 3.0), (3.0, 3.0), lo, 1.0) - 2f64.sqrt()).abs() < 1e-12
+        );
     }
 
     #[test]

@@ -185,7 +185,9 @@ mod tests {
 
     #[test]
     fn fine_stamps_are_left_alone() {
-        let text: String = (0..10).map(|i| flaser(&format!("{:.6}", 0.1 * i as f64))).collect();
+        let text: String = (0..10)
+            .map(|i| flaser(&format!("{:.6}", 0.1 * i as f64)))
+            .collect();
         let mut log = parse_carmen(&text, "f.log").unwrap();
         let before = log.clone();
         assert!(derive_quantised_times(&mut log).is_none());

@@ -11,16 +11,16 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::carmen::{CarmenLog, read_carmen};
-use super::carmen_times::derive_quantised_times;
 use super::carmen_stream::{carmen_stream, sorted_laser_poses};
+use super::carmen_times::derive_quantised_times;
 use super::recording::read_recording;
 use super::stream::{ScanTiming, SensorStream};
 use super::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};
 use crate::config::StackConfig;
-use crate::output::report::RecordCounts;
-use crate::mapping::config::MapConfig;
 use crate::geometry::Pose2;
 use crate::lcm::log::SYNC_BYTES;
+use crate::mapping::config::MapConfig;
+use crate::output::report::RecordCounts;
 
 /// The kinds of log `botlab replay` reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -73,7 +73,8 @@ const EXPECTED: &str = "an LCM event log (starting with the sync word 0xEDA1DA01
 /// (`(` then `name:`), else a CARMEN log (whose reader then has to find its lines).
 pub fn log_format(path: &Path) -> Result<LogFormat> {
     let mut head = [0u8; 256];
-    let mut f = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let mut f =
+        std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let n = f
         .read(&mut head)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
@@ -162,8 +163,16 @@ fn open_lcm(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     RecordCounts::add(&mut counts.used, "scans", s.scans.len());
     RecordCounts::add(&mut counts.used, "odometry", s.odometry.len());
     RecordCounts::add(&mut counts.used, "reference poses", s.truth.len());
-    RecordCounts::add(&mut counts.used, &format!("known poses ({poses})"), s.known.len());
-    RecordCounts::add(&mut counts.skipped, "LIDAR of 100 beams or fewer", s.short_scans);
+    RecordCounts::add(
+        &mut counts.used,
+        &format!("known poses ({poses})"),
+        s.known.len(),
+    );
+    RecordCounts::add(
+        &mut counts.skipped,
+        "LIDAR of 100 beams or fewer",
+        s.short_scans,
+    );
     for (channel, n) in &s.skipped_channels {
         RecordCounts::add(&mut counts.read, channel, *n);
         RecordCounts::add(&mut counts.skipped, &format!("{channel} (not used)"), *n);
@@ -212,15 +221,27 @@ fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
         RecordCounts::add(&mut counts.skipped, &format!("{kind} lines (not used)"), *n);
     }
     RecordCounts::add(&mut counts.used, "scans", cs.scans.len());
-    RecordCounts::add(&mut counts.used, "reference poses (laser poses)", cs.laser_poses.len());
+    RecordCounts::add(
+        &mut counts.used,
+        "reference poses (laser poses)",
+        cs.laser_poses.len(),
+    );
     let odometry_kind = match synthetic {
         Some(_) => "odometry (synthetic, from the laser poses)",
         None => "odometry (ODOM lines at the scan times)",
     };
     RecordCounts::add(&mut counts.used, odometry_kind, cs.odometry.len());
-    RecordCounts::add(&mut counts.skipped, "laser lines repeating the one before", cs.duplicates);
+    RecordCounts::add(
+        &mut counts.skipped,
+        "laser lines repeating the one before",
+        cs.duplicates,
+    );
     let no_odometry = cs.scans.len() - cs.odometry.len().min(cs.scans.len());
-    RecordCounts::add(&mut counts.skipped, "scans without odometry at their time", no_odometry);
+    RecordCounts::add(
+        &mut counts.skipped,
+        "scans without odometry at their time",
+        no_odometry,
+    );
     if cs.out_of_order > 0 {
         warnings.push(format!(
             "{}: {} laser lines are stamped earlier than the line before them (sorted by time)",
@@ -256,7 +277,10 @@ fn describe_non_carmen(log: &CarmenLog) -> String {
             kinds
                 .iter()
                 .take(3)
-                .map(|(k, n)| format!("{n} line(s) starting `{}`", k.chars().take(20).collect::<String>()))
+                .map(|(k, n)| format!(
+                    "{n} line(s) starting `{}`",
+                    k.chars().take(20).collect::<String>()
+                ))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),

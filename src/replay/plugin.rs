@@ -13,8 +13,8 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::stream::SensorStream;
-use crate::core::{SensorInbox, TickClock};
 use crate::core::schedule::{RobotSystems, TICK_PERIOD_S, Tick};
+use crate::core::{SensorInbox, TickClock};
 
 /// The longest a replay waits, in recording time, for its next scan or odometry sample
 /// before skipping ahead to it, s. Longer than any pause of a real log's sensors.
@@ -102,7 +102,11 @@ fn sense_replay(
             .scans
             .get(state.next[0])
             .map_or(f64::INFINITY, scan_end)
-            .min(s.odometry.get(state.next[1]).map_or(f64::INFINITY, |o| o.time_s));
+            .min(
+                s.odometry
+                    .get(state.next[1])
+                    .map_or(f64::INFINITY, |o| o.time_s),
+            );
         if next.is_finite() && next > until + MAX_IDLE_S {
             // The next tick's time reaches `next`.
             state.start_s += next - until;
@@ -119,7 +123,8 @@ fn scan_end(sc: &crate::sensor::Scan) -> f64 {
 
 /// `stream` without the items whose time is not finite; returns how many were dropped.
 fn drop_non_finite(stream: &mut SensorStream) -> usize {
-    let before = stream.scans.len() + stream.odometry.len() + stream.truth.len() + stream.known.len();
+    let before =
+        stream.scans.len() + stream.odometry.len() + stream.truth.len() + stream.known.len();
     stream.scans.retain(|s| scan_end(s).is_finite());
     stream.odometry.retain(|o| o.time_s.is_finite());
     stream.truth.retain(|p| p.t.is_finite());

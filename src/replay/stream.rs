@@ -19,10 +19,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::StampedPose;
 use crate::lcm::channels::CourseMessage;
 use crate::lcm::log::ReadMode;
 use crate::lcm::log_io::{LogError, LogFile};
-use crate::geometry::StampedPose;
 use crate::sensor::plausibility::{GateCounts, PlausibilityConfig, PlausibilityGate};
 use crate::sensor::{Odometry, Scan};
 

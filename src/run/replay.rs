@@ -158,7 +158,9 @@ pub fn replay_until(
     let max_ticks = replay_tick_limit(&stream);
     let setup = replay_setup(&stream, opts);
     let mut app = build_app(&setup, ReplayPlugin::new(stream), LogLevel::Warn);
-    let label = log.file_name().map_or("replay".into(), |n| n.to_string_lossy().into_owned());
+    let label = log
+        .file_name()
+        .map_or("replay".into(), |n| n.to_string_lossy().into_owned());
     let bar = progress_bar(opts.progress, &label, max_ticks);
     let stop = StopWhen {
         max_ticks: Some(max_ticks),

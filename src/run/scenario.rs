@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::StackConfig;
 use crate::control::task::{MAX_LOOPER_LAPS, Task};
+use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
 use crate::sim::diff_drive::RobotConfig;
@@ -21,13 +22,18 @@ use crate::sim::faults::FaultsConfig;
 use crate::sim::lidar_sim::LidarConfig;
 use crate::sim::wheel_odometry::OdometryNoiseConfig;
 use crate::sim::world::AsciiWorld;
-use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 
 /// The files of `assets/` that the shipped scenarios use, embedded, by their path from
 /// the repository's root. Only the embedded default scenario reads them.
 pub const EMBEDDED_ASSETS: &[(&str, &str)] = &[
-    ("assets/hex_arena.map", include_str!("../../assets/hex_arena.map")),
-    ("assets/dungeon.map", include_str!("../../assets/dungeon.map")),
+    (
+        "assets/hex_arena.map",
+        include_str!("../../assets/hex_arena.map"),
+    ),
+    (
+        "assets/dungeon.map",
+        include_str!("../../assets/dungeon.map"),
+    ),
 ];
 
 /// The name the embedded files go by in messages.
@@ -239,7 +245,9 @@ fn normalize(p: &Path) -> PathBuf {
     for c in p.components() {
         match c {
             Component::CurDir => {}
-            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
                 out.pop();
             }
             other => out.push(other),
@@ -341,5 +349,4 @@ mod tests {
             assert!(e.starts_with("n.ron: ") && e.contains(field), "{e}");
         }
     }
-
 }

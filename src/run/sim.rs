@@ -18,9 +18,9 @@ use crate::output::files::{clear_outputs, write_outputs};
 use crate::output::record::RunRecord;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::recording::{Recording, write_recording};
+use crate::run::scenario::Scenario;
 use crate::sensor::Odometry;
 use crate::sim::plugin::SimPlugin;
-use crate::run::scenario::Scenario;
 use crate::sim::simulator::Simulator;
 use crate::sim::world::World as TrueWorld;
 

@@ -123,7 +123,11 @@ pub fn run_loop(
     let (mut ticks, mut overruns, mut longest) = (0u64, 0u64, 0.0f64);
     let mut settle: Option<u32> = None;
     let ended = loop {
-        if stop.flag.as_ref().is_some_and(|f| f.load(Ordering::Acquire)) {
+        if stop
+            .flag
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Acquire))
+        {
             break Ended::Stopped;
         }
         if stop.max_ticks.is_some_and(|m| ticks >= m)

@@ -49,12 +49,19 @@ mod tests {
     #[test]
     fn history_stays_sorted_and_forgets_old_samples() {
         let mut track = Vec::new();
-        append_history(&mut track, [at(0.0, 0.0), at(1.0, 1.0), at(0.5, 9.0), at(1.0, 9.0)]);
+        append_history(
+            &mut track,
+            [at(0.0, 0.0), at(1.0, 1.0), at(0.5, 9.0), at(1.0, 9.0)],
+        );
         assert_eq!(track, vec![at(0.0, 0.0), at(1.0, 1.0)]);
         append_history(&mut track, [at(HISTORY_S + 0.5, 2.0)]);
         assert_eq!(track, vec![at(1.0, 1.0), at(HISTORY_S + 0.5, 2.0)]);
         append_history(&mut track, [at(3.0 * HISTORY_S, 3.0)]);
-        assert_eq!(track, vec![at(3.0 * HISTORY_S, 3.0)], "the newest is always kept");
+        assert_eq!(
+            track,
+            vec![at(3.0 * HISTORY_S, 3.0)],
+            "the newest is always kept"
+        );
     }
 
     #[test]

@@ -314,8 +314,14 @@ mod tests {
             (o(at.time_s, -4_066_405.0, 0.0), Rejection::PositionRange),
             (o(at.time_s, at.pose.x + 1.1, 0.0), Rejection::Jump),
             (o(at.time_s, at.pose.x, 2.76), Rejection::Jump),
-            (o(at.time_s + 5.0 * 365.25 * 86400.0, at.pose.x, 0.0), Rejection::StampGap),
-            (o(at.time_s - 60.0, at.pose.x, 0.0), Rejection::StampBackwards),
+            (
+                o(at.time_s + 5.0 * 365.25 * 86400.0, at.pose.x, 0.0),
+                Rejection::StampGap,
+            ),
+            (
+                o(at.time_s - 60.0, at.pose.x, 0.0),
+                Rejection::StampBackwards,
+            ),
         ];
         for (bad, why) in absurd {
             let mut seq = good[..10].to_vec();
@@ -323,7 +329,10 @@ mod tests {
             seq.extend_from_slice(&good[10..]);
             let (v, c) = verdicts(&seq, false);
             assert_eq!(v[10], Err(why), "{bad:?}");
-            assert!(v.iter().enumerate().all(|(i, r)| i == 10 || r.is_ok()), "{bad:?}: {v:?}");
+            assert!(
+                v.iter().enumerate().all(|(i, r)| i == 10 || r.is_ok()),
+                "{bad:?}: {v:?}"
+            );
             assert_eq!((c.accepted, c.rejected_total(), c.resyncs), (20, 1, 0));
             assert_eq!(c.rejected[why.name()], 1);
         }
@@ -333,7 +342,10 @@ mod tests {
     fn the_host_clock_rejects_a_stamp_years_ahead_even_first() {
         let mut g = PlausibilityGate::new(PlausibilityConfig::default());
         let years = 5.0 * 365.25 * 86400.0;
-        assert_eq!(g.check(&o(1000.0 + years, 0.0, 0.0), Some(1000.0)), Err(Rejection::HostClock));
+        assert_eq!(
+            g.check(&o(1000.0 + years, 0.0, 0.0), Some(1000.0)),
+            Err(Rejection::HostClock)
+        );
         assert_eq!(g.check(&o(1000.0, 0.0, 0.0), Some(1000.01)), Ok(()));
         // Without a host clock the first sample is the reference.
         let mut g = PlausibilityGate::new(PlausibilityConfig::default());

@@ -6,8 +6,8 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::simulator::Simulator;
-use crate::core::{CommandOut, SensorInbox};
 use crate::core::schedule::{RobotSystems, TICK_PERIOD_S, Tick};
+use crate::core::{CommandOut, SensorInbox};
 use crate::sensor::VelocityCommand;
 
 /// The simulated robot and the command it is executing.

@@ -16,11 +16,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::{Path, PathBuf};
 
 use botlab::config::StackConfig;
-use botlab::mapping::map_file::{format_map, parse_map_bytes};
-use botlab::mapping::ros_map::parse_pgm_yaml;
+use botlab::eval::relations::parse_relations;
 use botlab::eval::{course_suite, movingai};
-use botlab::replay::carmen::parse_carmen;
-use botlab::replay::carmen_stream::{carmen_stream, sorted_laser_poses};
 use botlab::lcm::channels::CourseMessage;
 use botlab::lcm::codec::LcmMessage;
 use botlab::lcm::lidar::LidarMsg;
@@ -28,8 +25,11 @@ use botlab::lcm::log::{LogReader, ReadMode};
 use botlab::lcm::log_io::{LogFile, LogWriter};
 use botlab::lcm::slam_types::{OccupancyGridMsg, ParticlesMsg, RobotPathMsg};
 use botlab::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
+use botlab::mapping::map_file::{format_map, parse_map_bytes};
+use botlab::mapping::ros_map::parse_pgm_yaml;
+use botlab::replay::carmen::parse_carmen;
+use botlab::replay::carmen_stream::{carmen_stream, sorted_laser_poses};
 use botlab::replay::recording::{parse_recording, recording_to_string};
-use botlab::eval::relations::parse_relations;
 use botlab::replay::stream::{ScanTiming, SensorStream};
 use botlab::run::scenario::{Scenario, WorldSource};
 
