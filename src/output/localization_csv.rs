@@ -162,14 +162,8 @@ pub fn write_localization_csv(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Pose2;
 
-    fn at(t: f64, x: f64) -> StampedPose {
-        StampedPose {
-            t,
-            pose: Pose2::new(x, 0.0, 0.0),
-        }
-    }
+    use crate::fixtures::pose_on_x as at;
 
     #[test]
     fn summary_separates_tracking_from_lost_rows() {

@@ -39,12 +39,7 @@ pub fn pose_at(track: &[StampedPose], t: f64) -> Option<Pose2> {
 mod tests {
     use super::*;
 
-    fn at(t: f64, x: f64) -> StampedPose {
-        StampedPose {
-            t,
-            pose: Pose2::new(x, 0.0, 0.0),
-        }
-    }
+    use crate::fixtures::pose_on_x as at;
 
     #[test]
     fn history_stays_sorted_and_forgets_old_samples() {
