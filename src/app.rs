@@ -42,20 +42,6 @@ pub struct StackSetup {
     pub task: Option<Task>,
 }
 
-impl StackSetup {
-    /// A setup with the stack's defaults from `start`, seed 1, no map and no task.
-    pub fn new(config: StackConfig, start: Pose2) -> Self {
-        Self {
-            config,
-            start,
-            start_known: true,
-            seed: 1,
-            prior_map: None,
-            task: None,
-        }
-    }
-}
-
 /// Builds the app: the tick schedule, the shared resources, the core plugin set and
 /// the given source plugin, with the task in place. Ambiguities in the schedule are
 /// reported at `ambiguity` (tests use `LogLevel::Error`).
