@@ -19,6 +19,7 @@ fn main() -> ExitCode {
                 ..Default::default()
             },
             None,
+            Default::default(),
         ),
         Some(Command::Run {
             scenario,
@@ -30,6 +31,7 @@ fn main() -> ExitCode {
             record,
             unknown_start,
             quiet,
+            live,
         }) => commands::run(
             scenario,
             RunOptions {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
                 unknown_start,
             },
             threads,
+            live,
         ),
         Some(Command::Plan {
             map,

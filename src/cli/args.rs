@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use crate::run::hooks::Speed;
+
 /// botlab: mapping, particle-filter SLAM, planning, exploration and control for the MBot.
 #[derive(Parser, Debug)]
 #[command(version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("BOTLAB_COMMIT"), ")"), about)]
@@ -57,6 +59,9 @@ pub enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Watching and pacing the run.
+        #[command(flatten)]
+        live: LiveArgs,
     },
     /// Plans a path on a course .map file and prints it, one `x y` per line (metres),
     /// start first and goal last; exits 2 when there is none, printing why.
@@ -211,6 +216,19 @@ pub struct ReplayArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Watching and pacing the replay.
+    #[command(flatten)]
+    pub live: LiveArgs,
+}
+
+/// How a stepped run (`run`, `replay`) is watched and paced while it happens (see
+/// [`crate::cli::live`]).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct LiveArgs {
+    /// Stepped time against the wall clock: `1` real time, `10` ten times faster, `max`
+    /// as fast as the CPU allows (the default).
+    #[arg(long, value_parser = Speed::parse)]
+    pub speed: Option<Speed>,
 }
 
 /// The task of `botlab robot`.

@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
 
-use super::args::{ModeArg, Models, ReplayArgs, RobotArgs, RobotTaskArg};
+use super::args::{LiveArgs, ModeArg, Models, ReplayArgs, RobotArgs, RobotTaskArg};
+use super::live::live_hooks;
 use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
@@ -15,9 +16,9 @@ use crate::mapping::map_io::read_any_map;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
-use crate::run::replay::{ReplayOptions, replay_until};
+use crate::run::replay::{ReplayOptions, replay_with};
 use crate::run::scenario::Scenario;
-use crate::run::sim::{RunOptions, run_scenario_until};
+use crate::run::sim::{RunOptions, run_scenario_with};
 
 /// The exit codes of `botlab` (README, Commands).
 pub mod exit {
@@ -103,6 +104,7 @@ pub fn run(
     scenario: Option<PathBuf>,
     opts: RunOptions,
     threads: Option<usize>,
+    live: LiveArgs,
 ) -> Result<ExitCode> {
     set_threads(threads)?;
     let scenario = match scenario {
@@ -114,13 +116,15 @@ pub fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let stop = stop_on_signal()?;
-    let m = run_scenario_until(
+    let mut hooks = live_hooks(&live)?;
+    let m = run_scenario_with(
         &scenario,
         &RunOptions {
             out_dir: Some(out.clone()),
             ..opts
         },
         Some(stop),
+        &mut hooks,
     )?;
     print_metrics(&m);
     println!("outputs in {}", out.display());
@@ -189,7 +193,8 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         start: log.start,
     };
     let stop = stop_on_signal()?;
-    let m = replay_until(&args.log, log, &opts, Some(stop))?;
+    let mut hooks = live_hooks(&args.live)?;
+    let m = replay_with(&args.log, log, &opts, Some(stop), &mut hooks)?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
     Ok(exit_code(&m))

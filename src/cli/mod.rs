@@ -1,7 +1,9 @@
 //! The command line: its arguments ([`args`]), what each command does with them
 //! ([`commands`]: a setup or options for a driver, the driver, the summary), and the
-//! summaries printed ([`summary`]).
+//! summaries printed ([`summary`]); [`live`] turns the flags that watch and pace a run
+//! into its [`crate::run::hooks::Hooks`].
 
 pub mod args;
 pub mod commands;
+pub mod live;
 pub mod summary;

@@ -8,7 +8,11 @@
 //! | [`replay`] (`botlab replay`) | a log | stepped | the log is used up |
 //! | [`robot`] (`botlab robot`) | serial ports | wall | task done, `--duration`, Ctrl-C |
 //! | `eval::particle_bench` | a log | stepped | enough scans timed |
+//!
+//! [`hooks`] lets observers (a viewer, a live publisher) watch and steer `run` and
+//! `replay` between ticks, and paces their stepped time (`--speed`).
 
+pub mod hooks;
 pub mod replay;
 pub mod robot;
 pub mod scenario;

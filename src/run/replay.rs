@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
+use super::hooks::Hooks;
 use super::tick_loop::{Clock, Ended, StopWhen, finish_bar, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::StackConfig;
@@ -140,6 +141,18 @@ pub fn replay_until(
     opts: &ReplayOptions,
     stop: Option<&AtomicBool>,
 ) -> Result<Metrics> {
+    replay_with(log, input, opts, stop, &mut Hooks::default())
+}
+
+/// [`replay_until`] with `hooks`: observers hear every tick (and may steer the run between
+/// ticks), and the pace, if any, spaces the ticks on the wall clock.
+pub fn replay_with(
+    log: &Path,
+    input: impl Into<ReplayInput>,
+    opts: &ReplayOptions,
+    stop: Option<&AtomicBool>,
+    hooks: &mut Hooks,
+) -> Result<Metrics> {
     let ReplayInput {
         stream,
         records,
@@ -162,17 +175,19 @@ pub fn replay_until(
         .file_name()
         .map_or("replay".into(), |n| n.to_string_lossy().into_owned());
     let bar = progress_bar(opts.progress, &label, max_ticks);
+    let pace = hooks.pace.clone();
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
         source_finished: true,
         flag: stop,
+        pace: pace.as_deref(),
         ..Default::default()
     };
-    let report = run_loop(&mut app, Clock::Stepped, &stop, |_, t| {
+    let report = run_loop(&mut app, Clock::Stepped, &stop, |app, t| {
         if let Some(b) = &bar {
             b.set_position(t.ticks);
         }
-        std::ops::ControlFlow::Continue(())
+        hooks.after_tick(app, t)
     });
     finish_bar(bar, report.ticks);
     write_outputs(&app, &opts.out_dir)
@@ -205,5 +220,6 @@ pub fn replay_until(
     };
     let m = collect_metrics(&app, &facts);
     write_metrics(&m, &opts.out_dir)?;
+    hooks.finished(&mut app, &report);
     Ok(m)
 }

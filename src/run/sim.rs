@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
+use super::hooks::Hooks;
 use super::tick_loop::{Clock, Ended, StopWhen, finish_bar, progress_bar, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::config::{StackConfig, StackOverrides};
@@ -108,6 +109,17 @@ pub fn run_scenario_until(
     opts: &RunOptions,
     stop: Option<&AtomicBool>,
 ) -> Result<Metrics> {
+    run_scenario_with(scenario, opts, stop, &mut Hooks::default())
+}
+
+/// [`run_scenario_until`] with `hooks`: observers hear every tick (and may steer the run between
+/// ticks), and the pace, if any, spaces the ticks on the wall clock.
+pub fn run_scenario_with(
+    scenario: &Scenario,
+    opts: &RunOptions,
+    stop: Option<&AtomicBool>,
+    hooks: &mut Hooks,
+) -> Result<Metrics> {
     let out_dir = opts
         .out_dir
         .clone()
@@ -119,19 +131,21 @@ pub fn run_scenario_until(
         app.world_mut().resource_mut::<RunRecord>().keep_scans = true;
     }
     let bar = progress_bar(opts.progress, &scenario.name, max_ticks);
+    let pace = hooks.pace.clone();
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
         task_done: true,
         flag: stop,
+        pace: pace.as_deref(),
         ..Default::default()
     };
-    let report = run_loop(&mut app, Clock::Stepped, &stop, |_, t| {
+    let report = run_loop(&mut app, Clock::Stepped, &stop, |app, t| {
         if let Some(b) = &bar
             && t.ticks % 10 == 0
         {
             b.set_position(t.ticks);
         }
-        std::ops::ControlFlow::Continue(())
+        hooks.after_tick(app, t)
     });
     finish_bar(bar, report.ticks);
     let seed = opts.seed.unwrap_or(scenario.seed);
@@ -177,5 +191,6 @@ pub fn run_scenario_until(
     write_outputs(&app, &out_dir)
         .with_context(|| format!("writing outputs to {}", out_dir.display()))?;
     write_metrics(&metrics, &out_dir)?;
+    hooks.finished(&mut app, &report);
     Ok(metrics)
 }

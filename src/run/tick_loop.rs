@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use bevy_app::App;
 
+use super::hooks::{Pace, Pacer};
 use crate::control::plugin::{Mission, MissionStatus};
 use crate::core::schedule::{TICK_PERIOD_S, Tick};
 use crate::core::{SensorInbox, TickClock};
@@ -43,6 +44,9 @@ pub struct StopWhen<'a> {
     pub source_finished: bool,
     /// When this flag is raised (a signal handler's).
     pub flag: Option<&'a AtomicBool>,
+    /// The pace of a stepped clock (none: as fast as possible). Ignored on the wall
+    /// clock, which is real time already.
+    pub pace: Option<&'a Pace>,
 }
 
 /// How the loop went.
@@ -122,12 +126,13 @@ pub fn run_loop(
     let mut next = started + period;
     let (mut ticks, mut overruns, mut longest) = (0u64, 0u64, 0.0f64);
     let mut settle: Option<u32> = None;
+    let mut pacer = stop
+        .pace
+        .filter(|_| clock == Clock::Stepped)
+        .map(Pacer::new);
+    let raised = || stop.flag.is_some_and(|f| f.load(Ordering::Acquire));
     let ended = loop {
-        if stop
-            .flag
-            .as_ref()
-            .is_some_and(|f| f.load(Ordering::Acquire))
-        {
+        if raised() {
             break Ended::Stopped;
         }
         if stop.max_ticks.is_some_and(|m| ticks >= m)
@@ -136,6 +141,12 @@ pub fn run_loop(
                 .is_some_and(|d| started.elapsed().as_secs_f64() >= d)
         {
             break Ended::Limit;
+        }
+        if let Some(p) = &mut pacer {
+            let due_s = (app.world().resource::<TickClock>().tick + 1) as f64 * TICK_PERIOD_S;
+            if !p.wait_for(due_s, raised) {
+                break Ended::Stopped;
+            }
         }
         let tick_start = Instant::now();
         {
