@@ -1,4 +1,4 @@
-//! The `botlab run` binary's exit codes and outputs (README, Commands): Ctrl-C ends the
+//! The `botlab run` and `replay` exit codes and outputs (README, Commands): Ctrl-C or SIGTERM ends the
 //! run after the tick in progress with every output written and `"partial": true`, exit
 //! 130; a mission that fails exits 3; and a run into a folder holding another run's
 //! files leaves none of them looking like its own.
@@ -136,4 +136,42 @@ fn bad_input_exits_1() {
         .unwrap();
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).starts_with("error: "));
+}
+
+#[test]
+fn sigterm_during_a_paced_replay_writes_every_output_marked_partial_and_exits_130() {
+    // At real time the 30 s log is still replaying when the signal comes.
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let dir = common::scratch("exit_codes_replay_sigterm");
+    let out = dir.join("out");
+    prefill_stale(&out);
+    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["replay", "--quiet", "--speed", "1", "--out"])
+        .arg(&out)
+        .arg(&log)
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("botlab replay starts");
+    std::thread::sleep(Duration::from_secs(4));
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let output = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert_eq!(output.status.code(), Some(130), "{stdout}");
+    let m = metrics(&out);
+    assert_eq!(m["partial"], true);
+    // Some ticks ran, and fewer than the whole log's (about 305 at 10 Hz).
+    let steps = m["steps"].as_u64().unwrap();
+    assert!(steps > 0 && steps < 290, "{steps} steps");
+    assert!(stdout.contains("PARTIAL"), "{stdout}");
+    // A replay writes slam.log: the stale one was replaced by this replay's.
+    assert_ne!(std::fs::read(out.join("slam.log")).unwrap(), b"stale");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(m["name"], log.display().to_string());
 }

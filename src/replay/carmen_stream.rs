@@ -1,9 +1,9 @@
 //! A CARMEN log as a replayable stream: its laser lines as scans in time order, with
 //! odometry sampled at the scan times.
 //!
-//! Order: the laser lines are sorted stably by `time_s` (the Intel GFS log's timestamps
-//! go backwards four times, by 0.05-0.9 s, though the poses show the file order is the
-//! driven one; each scan keeps its own pose either way), and a line equal to the one
+//! Order: the laser lines are sorted stably by `time_s`, a no-op once
+//! [`super::carmen_times::derive_backward_times`] has re-timed stamps going back in file
+//! order (as `open_log` does; the count stays as a check), and a line equal to the one
 //! kept before it (same time, readings and poses) is dropped. Both are counted.
 //!
 //! Odometry at scan time `t`: [`interpolate_track`] of the given track (exact when the

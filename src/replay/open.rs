@@ -12,7 +12,7 @@ use anyhow::Result;
 
 use super::carmen::{CarmenLog, read_carmen};
 use super::carmen_stream::{carmen_stream, sorted_laser_poses};
-use super::carmen_times::derive_quantised_times;
+use super::carmen_times::{derive_backward_times, derive_quantised_times};
 use super::recording::read_recording;
 use super::stream::{ScanTiming, SensorStream};
 use super::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};
@@ -188,8 +188,8 @@ fn open_lcm(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     })
 }
 
-/// A CARMEN log: refused when it has no laser line; quantised stamps replaced by times
-/// derived from the file order (with a warning); its laser poses are the reference; the
+/// A CARMEN log: refused when it has no laser line; quantised stamps, and stamps going
+/// back, replaced by times derived from the file order (with a warning); its laser poses are the reference; the
 /// odometry is its ODOM lines, or, with `synthetic`, the laser poses plus seeded drift.
 fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
     let mut log = read_carmen(path)?;
@@ -203,6 +203,9 @@ fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
     let mut warnings = Vec::new();
     if let Some(q) = derive_quantised_times(&mut log) {
         warnings.push(format!("{}: {q}", path.display()));
+    }
+    if let Some(b) = derive_backward_times(&mut log) {
+        warnings.push(format!("{}: {b}", path.display()));
     }
     let odometry = synthetic.map(|seed| {
         synthesize_odometry(
