@@ -227,6 +227,59 @@ fn quantised_carmen_stamps_keep_every_scan_in_file_order() {
     );
 }
 
+#[test]
+fn carmen_stamps_going_back_keep_every_scan_in_file_order() {
+    // The Intel log's laser stamps step back four times (by 0.05-0.9 s); its poses show
+    // the file order is the driven one. Every scan is kept, in file order, re-timed.
+    let path = common::shared_data("carmen/intel.gfs.log");
+    let file_order: Vec<(f64, f64)> = std::fs::read_to_string(&path)
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("FLASER"))
+        .map(|l| {
+            let t: Vec<f64> = l
+                .split_whitespace()
+                .skip(1)
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            let n = t[0] as usize;
+            (t[1 + n], t[2 + n])
+        })
+        .collect();
+    let log = open_log(
+        &path,
+        &LogOptions {
+            synthetic_odometry: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let w = log
+        .warnings
+        .iter()
+        .find(|w| w.contains("stamped earlier"))
+        .unwrap_or_else(|| panic!("no warning: {:?}", log.warnings));
+    assert!(w.contains("4 laser and 0 ODOM lines"), "{w}");
+    assert!(w.contains("kept in file order"), "{w}");
+    assert_eq!(log.stream.scans.len(), 910);
+    let times: Vec<f64> = log.stream.scans.iter().map(|s| s.time_s).collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "times increase");
+    // The reference poses (the laser poses) come in the file's order.
+    let got: Vec<(f64, f64)> = log
+        .stream
+        .truth
+        .iter()
+        .map(|p| (p.pose.x, p.pose.y))
+        .collect();
+    assert_eq!(got.len(), file_order.len());
+    for (k, (g, f)) in got.iter().zip(&file_order).enumerate() {
+        assert!(
+            (g.0 - f.0).abs() < 1e-9 && (g.1 - f.1).abs() < 1e-9,
+            "scan {k}: {g:?} vs {f:?}"
+        );
+    }
+}
+
 /// `%g` with 6 significant digits, as C's printf writes it.
 fn format_g6(v: f64) -> String {
     let digits = 6 - 1 - v.abs().log10().floor() as i32;

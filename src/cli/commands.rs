@@ -16,6 +16,7 @@ use crate::mapping::map_io::read_any_map;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
 use crate::replay::stream::ScanTiming;
+use crate::replay::synthetic_odometry::SyntheticOdometryConfig;
 use crate::run::replay::{ReplayOptions, replay_with};
 use crate::run::scenario::Scenario;
 use crate::run::sim::{RunOptions, run_scenario_with};
@@ -162,6 +163,15 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
     if !chosen && let Some((map, why)) = log.fit_map(&base.map) {
         eprintln!("note: {why}");
         base.map = map;
+    }
+    // Odometry botlab made itself has a known noise: the action model matches it.
+    if !chosen && args.synthetic_odometry.is_some() {
+        let made = SyntheticOdometryConfig::default();
+        base.filter.action_model = made.matching_action_model(base.filter.action_model);
+        eprintln!(
+            "note: action model matched to the synthetic odometry's noise ({}x its std; --stack FILE sets it)",
+            crate::replay::synthetic_odometry::ACTION_NOISE_MARGIN
+        );
     }
     let stack = StackOverrides {
         report_models: args.models.report(),

@@ -21,6 +21,7 @@ use crate::geometry::Pose2;
 use crate::lcm::log::SYNC_BYTES;
 use crate::mapping::config::MapConfig;
 use crate::output::report::RecordCounts;
+use crate::sensor::plausibility::PlausibilityConfig;
 
 /// The kinds of log `botlab replay` reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,7 +102,9 @@ pub fn open_log(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     let mut log = match format {
         LogFormat::Recording => {
             let rec = read_recording(path)?;
-            let stream = rec.to_sensor_stream();
+            let mut stream = rec.to_sensor_stream();
+            // A recording is the MBot's (simulated or real): the robot's gate.
+            stream.gate_odometry(PlausibilityConfig::default(), false);
             let mut counts = RecordCounts::default();
             for (k, n) in [
                 ("scans", stream.scans.len()),
@@ -258,9 +261,12 @@ fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
             path.display()
         );
     }
+    // Another robot's log: only each sample's own values are checked.
+    let mut stream = cs.into_sensor_stream();
+    stream.gate_odometry(PlausibilityConfig::default(), true);
     Ok(OpenedLog {
         format: LogFormat::Carmen,
-        stream: cs.into_sensor_stream(),
+        stream,
         start: None,
         seed: None,
         stack: None,
@@ -294,11 +300,12 @@ fn describe_non_carmen(log: &CarmenLog) -> String {
 const MAP_SIZE_STEP_M: f64 = 5.0;
 
 impl OpenedLog {
-    /// `map` grown, if it must be, so that the log fits: when some odometry or reference
-    /// pose comes within a metre of the edge of the square centred on the origin, the
-    /// square grows to hold every pose plus the beams' reach (`insert.max_range_m`) and a
-    /// metre. Returns the grown configuration and why, or `None` when `map` holds the
-    /// log.
+    /// `map` fitted to a log from outside the course's arena: when some odometry or
+    /// reference pose comes within a metre of the edge of the square centred on the
+    /// origin, the beams are kept to the log's own laser's reach ([`beam_reach_m`], never
+    /// below `insert.max_range_m`) and the square grows to hold every pose plus that
+    /// reach and a metre. Returns the fitted configuration and why, or `None` when `map`
+    /// holds the log (the course's logs keep the course's 5 m beams).
     pub fn fit_map(&self, map: &MapConfig) -> Option<(MapConfig, String)> {
         let s = &self.stream;
         let reach = (s.odometry.iter().map(|o| o.pose))
@@ -312,12 +319,37 @@ impl OpenedLog {
         if 2.0 * (reach + 1.0) <= map.size_m {
             return None;
         }
-        let needed = 2.0 * (reach + map.insert.max_range_m + 1.0);
+        let beams_m = beam_reach_m(&s.scans)
+            .map_or(map.insert.max_range_m, |r| r.max(map.insert.max_range_m));
+        let needed = 2.0 * (reach + beams_m + 1.0);
         let size_m = (needed / MAP_SIZE_STEP_M).ceil() * MAP_SIZE_STEP_M;
+        let pct = BEAM_REACH_SHARE * 100.0;
         let why = format!(
-            "map sized to the log: {size_m} m a side (its poses reach {reach:.1} m from the origin, the beams {} m further; --stack FILE sets it)",
-            map.insert.max_range_m
+            "map sized to the log: {size_m} m a side, beams kept to {beams_m} m ({pct:.0} % of its returns are shorter; its poses reach {reach:.1} m from the origin; --stack FILE sets both)"
         );
-        Some((MapConfig { size_m, ..*map }, why))
+        let mut fitted = *map;
+        fitted.size_m = size_m;
+        fitted.insert.max_range_m = beams_m;
+        Some((fitted, why))
     }
+}
+
+/// Share of a log's returns shorter than the beam length [`beam_reach_m`] picks.
+pub const BEAM_REACH_SHARE: f64 = 0.99;
+
+/// The length within which [`BEAM_REACH_SHARE`] of the scans' returns lie, rounded up
+/// to whole metres: how far the log's laser usefully reaches (the Intel lab's SICK: 14 m
+/// of its 80 m; the longest 1 % are glimpses down corridors and outliers). `None`
+/// without returns.
+pub fn beam_reach_m(scans: &[crate::sensor::Scan]) -> Option<f64> {
+    let mut r: Vec<f32> = (scans.iter().flat_map(|s| &s.beams))
+        .map(|b| b.range_m)
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .collect();
+    if r.is_empty() {
+        return None;
+    }
+    let k = ((r.len() - 1) as f64 * BEAM_REACH_SHARE).round() as usize;
+    let (_, kth, _) = r.select_nth_unstable_by(k, f32::total_cmp);
+    Some(f64::from(*kth).ceil())
 }

@@ -163,6 +163,19 @@ impl SensorStream {
         Ok(s)
     }
 
+    /// Passes the odometry through the plausibility gate (`values_only`: the checks of
+    /// each sample on its own, for other robots' logs), keeping what it accepts and its
+    /// counts in `odometry_gate`: for streams read without the gate (CARMEN logs, RON
+    /// recordings).
+    pub fn gate_odometry(&mut self, cfg: PlausibilityConfig, values_only: bool) {
+        let mut gate = PlausibilityGate::new(cfg);
+        self.odometry.retain(|o| match values_only {
+            true => gate.check_values(o).is_ok(),
+            false => gate.check(o, None).is_ok(),
+        });
+        self.odometry_gate = gate.counts().clone();
+    }
+
     /// Sorts every channel by time (stable: equal times keep the log's order).
     pub fn sort(&mut self) {
         self.scans.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
@@ -283,5 +296,39 @@ mod tests {
             ScanTiming::default().resolved(&scans[..1]).spread_period_s,
             0.0
         );
+    }
+
+    #[test]
+    fn gating_a_stream_drops_absurd_odometry_and_counts_it() {
+        use crate::geometry::Pose2;
+        let at = |t: f64, x: f64, theta: f64| Odometry {
+            time_s: t,
+            pose: Pose2::new(x, 0.0, theta),
+        };
+        let odometry = vec![
+            at(0.0, 0.0, 0.0),
+            at(0.1, f64::NAN, 0.0),
+            at(0.2, 0.01, -2.41e38),
+            at(0.3, -4_066_405.0, 0.0),
+            at(0.4, 0.02, 0.0),
+            // A jump of 5 m in 0.1 s: only the robot's gate refuses it.
+            at(0.5, 5.0, 0.0),
+            at(0.6, 0.04, 0.0),
+        ];
+        let mut s = SensorStream {
+            odometry: odometry.clone(),
+            ..SensorStream::default()
+        };
+        s.gate_odometry(PlausibilityConfig::default(), true);
+        assert_eq!(s.odometry.len(), 4);
+        assert_eq!(s.odometry_gate.rejected_total(), 3);
+        let mut s = SensorStream {
+            odometry,
+            ..SensorStream::default()
+        };
+        s.gate_odometry(PlausibilityConfig::default(), false);
+        let xs: Vec<f64> = s.odometry.iter().map(|o| o.pose.x).collect();
+        assert_eq!(xs, vec![0.0, 0.02, 0.04]);
+        assert_eq!(s.odometry_gate.rejected_total(), 4);
     }
 }

@@ -25,6 +25,7 @@
 //! copied from the input. Randomness: one seeded xoshiro stream
 //! ([`crate::core::rng::stream`]), four normals per step.
 
+use crate::localization::motion_model::ActionModelConfig;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +79,25 @@ impl SyntheticOdometryConfig {
             ..Self::default()
         }
     }
+
+    /// `base` with its noise set to [`ACTION_NOISE_MARGIN`] times this odometry's own
+    /// (`k_rr = 2 rot_noise_per_rad`, `k_tt = 2 trans_noise_per_m`, `k_rt = 2
+    /// rot_noise_per_m_rad`; `k_tr` and the floors kept): the replay knows how wrong the
+    /// odometry it made is, so the filter need not guess from the MBot's defaults.
+    pub fn matching_action_model(&self, base: ActionModelConfig) -> ActionModelConfig {
+        ActionModelConfig {
+            rot_std_per_rad: ACTION_NOISE_MARGIN * self.rot_noise_per_rad,
+            rot_std_per_m: ACTION_NOISE_MARGIN * self.rot_noise_per_m_rad,
+            trans_std_per_m: ACTION_NOISE_MARGIN * self.trans_noise_per_m,
+            ..base
+        }
+    }
 }
+
+/// The action model's noise against the synthetic odometry's: twice its std, so a
+/// particle's sampled step covers the true one within one std of the noise added, and
+/// the sensor model, not the spread, does the narrowing.
+pub const ACTION_NOISE_MARGIN: f64 = 2.0;
 
 /// Dead-reckoned odometry along a pose track (see the module header), one pose per
 /// input pose with its time, starting at the first. Same `seed`, same output.

@@ -193,6 +193,18 @@ impl PlausibilityGate {
         r
     }
 
+    /// Checks `o` on its own values only (checks 1-2: finite, heading and position in
+    /// range), counted like [`Self::check`]: for logs of other robots, whose speeds the
+    /// MBot's limits do not bound.
+    pub fn check_values(&mut self, o: &Odometry) -> Result<(), Rejection> {
+        let r = self.absolute(o, None);
+        match r {
+            Ok(()) => self.counts.accepted += 1,
+            Err(why) => *self.counts.rejected.entry(why.name().into()).or_default() += 1,
+        }
+        r
+    }
+
     fn judge(&mut self, o: &Odometry, host_s: Option<f64>) -> Result<(), Rejection> {
         self.absolute(o, host_s)?;
         let Some(last) = self.last else {
