@@ -229,7 +229,8 @@ fn quantised_carmen_stamps_keep_every_scan_in_file_order() {
 
 #[test]
 fn carmen_stamps_going_back_keep_every_scan_in_file_order() {
-    // The Intel log's laser stamps step back four times (by 0.05-0.9 s); its poses show
+    // The Intel log's laser stamps step back four times (by 0.05-0.9 s; its ODOM lines
+    // more often); its poses show
     // the file order is the driven one. Every scan is kept, in file order, re-timed.
     let path = common::shared_data("carmen/intel.gfs.log");
     let file_order: Vec<(f64, f64)> = std::fs::read_to_string(&path)
@@ -259,7 +260,9 @@ fn carmen_stamps_going_back_keep_every_scan_in_file_order() {
         .iter()
         .find(|w| w.contains("stamped earlier"))
         .unwrap_or_else(|| panic!("no warning: {:?}", log.warnings));
-    assert!(w.contains("4 laser and 0 ODOM lines"), "{w}");
+    // 4 laser lines; the ODOM lines step back too (GFS wrote a corrected pose stamped 0
+    // after every scan), which this replay does not use (synthetic odometry).
+    assert!(w.contains("4 laser and "), "{w}");
     assert!(w.contains("kept in file order"), "{w}");
     assert_eq!(log.stream.scans.len(), 910);
     let times: Vec<f64> = log.stream.scans.iter().map(|s| s.time_s).collect();
@@ -393,10 +396,9 @@ fn mapping_mode_is_not_scored_against_its_own_input_and_localization_reports_los
 
 #[test]
 fn the_intel_log_replays_with_the_defaults() {
-    // No --stack: the map grows to the lab's size and every scan is replayed and scored
-    // on the relations. (The score itself is not asserted: with the defaults' 1000
-    // particles and 5 m beams the filter loses the lab's long corridors on some runs;
-    // 2000 particles and 15 m beams give 0.127 m, assets/stacks/intel.ron 0.126 m.)
+    // No --stack: the map is fitted to the lab, the beams to its laser and the action
+    // model to the synthetic odometry; every scan is replayed and scored on the
+    // relations, within 0.005 m of assets/stacks/intel.ron's 0.126 m.
     let dir = common::scratch("intel_defaults");
     let log = common::shared_data("carmen/intel.gfs.log");
     let o = botlab(
@@ -412,11 +414,14 @@ fn the_intel_log_replays_with_the_defaults() {
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("map sized to the log"),
-        "{}",
-        stderr(&o)
-    );
+    let err = stderr(&o);
+    for note in [
+        "map sized to the log",
+        "beams kept to 14 m",
+        "action model matched to the synthetic odometry",
+    ] {
+        assert!(err.contains(note), "{note}: {err}");
+    }
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("o/metrics.json")).unwrap())
             .unwrap();
@@ -434,7 +439,15 @@ fn the_intel_log_replays_with_the_defaults() {
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("on 195 relations"), "{}", stdout(&o));
+    let out = stdout(&o);
+    assert!(out.contains("on 195 relations"), "{out}");
+    let mean: f64 = out
+        .split("slam.tum: ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no score in {out}"));
+    assert!(mean <= 0.126 + 0.005, "{out}");
 }
 
 #[test]
@@ -472,4 +485,18 @@ fn the_map_grows_only_for_logs_that_leave_the_default_arena() {
         "{grown:?}"
     );
     assert!(why.contains("map sized to the log"), "{why}");
+    // Every reference pose has the beams' reach and a metre to the map's edge.
+    assert!(
+        grown.insert.max_range_m > map.insert.max_range_m,
+        "{grown:?}"
+    );
+    let margin = grown.insert.max_range_m + 1.0;
+    for p in &intel.stream.truth {
+        assert!(
+            (p.pose.x - grown.centre_x_m).abs() + margin <= grown.size_m / 2.0 + 1e-9
+                && (p.pose.y - grown.centre_y_m).abs() + margin <= grown.size_m / 2.0 + 1e-9,
+            "{:?} outside {grown:?}",
+            p.pose
+        );
+    }
 }

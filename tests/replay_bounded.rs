@@ -109,6 +109,57 @@ fn a_course_log_with_one_odometry_five_years_late_replays_in_the_clean_logs_tick
     );
 }
 
+#[test]
+fn a_scan_stamped_before_the_one_logged_before_it_keeps_its_place_in_the_log() {
+    // The 100th LIDAR event's utime moved 2 s back: it stays 100th, re-timed between
+    // its neighbours, with a warning; no scan is lost.
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let dir = common::scratch("replay_bounded_scan_back");
+    let back = dir.join("back.log");
+    let file = LogFile::open(&log).unwrap();
+    let events = file.read(ReadMode::Strict).events;
+    let mut w = LogWriter::create(&back).unwrap();
+    let mut seen = 0;
+    for e in &events {
+        if e.channel == "LIDAR" {
+            seen += 1;
+            if seen == 100 {
+                let mut l = LidarMsg::decode(e.data).unwrap();
+                l.utime -= 2_000_000;
+                w.write_event(e.timestamp_us, &e.channel, &l.encode())
+                    .unwrap();
+                continue;
+            }
+        }
+        w.write_event(e.timestamp_us, &e.channel, e.data).unwrap();
+    }
+    w.flush().unwrap();
+    let t = ScanTiming::default();
+    let clean = SensorStream::from_lcm(&log, "TRUE_POSE", &t).unwrap();
+    let s = SensorStream::from_lcm(&back, "TRUE_POSE", &t).unwrap();
+    assert_eq!(s.scans.len(), clean.scans.len());
+    assert!(
+        s.damage
+            .iter()
+            .any(|d| d.contains("1 scans are stamped earlier")),
+        "{:?}",
+        s.damage
+    );
+    // Every scan but the moved one has its stamp; the moved one lies between its
+    // neighbours, with its own beams (their ranges and angles; their times are offsets
+    // from the scan's stamp).
+    let shape = |s: &botlab::sensor::Scan| -> Vec<(f32, f32)> {
+        s.beams.iter().map(|b| (b.range_m, b.angle_rad)).collect()
+    };
+    for (k, (a, b)) in s.scans.iter().zip(&clean.scans).enumerate() {
+        assert_eq!(shape(a), shape(b), "scan {k} moved");
+        if k != 99 {
+            assert_eq!(a.time_s, b.time_s, "scan {k}");
+        }
+    }
+    assert!(s.scans[99].time_s > s.scans[98].time_s && s.scans[99].time_s < s.scans[100].time_s);
+}
+
 /// A stamp near `t`, or (one time in four) an absurd one.
 fn stamp(rng: &mut Xoshiro256PlusPlus, t: i64, prev: i64) -> i64 {
     if rng.random::<f64>() >= 0.25 {

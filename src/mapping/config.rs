@@ -10,8 +10,13 @@ use super::scan_inserter::ScanInsertConfig;
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MapConfig {
-    /// Side of the square map, centred on the world origin, m. Default 10.
+    /// Side of the square map, m. Default 10.
     pub size_m: f64,
+    /// World x of the map's centre, m (rounded to a whole number of cells). Default 0:
+    /// the course arena's map is centred on the origin, where the robot starts.
+    pub centre_x_m: f64,
+    /// World y of the map's centre, m (rounded to a whole number of cells). Default 0.
+    pub centre_y_m: f64,
     /// Cell size, m. Default 0.05.
     pub meters_per_cell: f64,
     /// How scans change the map (hit +3, miss -1, 5 m beams by default).
@@ -22,6 +27,8 @@ impl Default for MapConfig {
     fn default() -> Self {
         Self {
             size_m: 10.0,
+            centre_x_m: 0.0,
+            centre_y_m: 0.0,
             meters_per_cell: 0.05,
             insert: ScanInsertConfig::default(),
         }
@@ -30,10 +37,15 @@ impl Default for MapConfig {
 
 impl MapConfig {
     /// The map a run starts from: the prior map, or an unknown grid of the configured
-    /// size centred on the origin.
+    /// size around the configured centre.
     pub fn initial_grid(&self, prior: Option<&OccupancyGrid>) -> OccupancyGrid {
         prior.cloned().unwrap_or_else(|| {
-            OccupancyGrid::new(GridGeometry::centered(self.size_m, self.meters_per_cell))
+            let mut g = GridGeometry::centered(self.size_m, self.meters_per_cell);
+            // Whole cells, so cell edges stay where an origin-centred map has them.
+            let snap = |c: f64| (c / self.meters_per_cell).round() * self.meters_per_cell;
+            g.origin_x += snap(self.centre_x_m);
+            g.origin_y += snap(self.centre_y_m);
+            OccupancyGrid::new(g)
         })
     }
 
@@ -46,6 +58,9 @@ impl MapConfig {
             return Err(
                 "map.size_m and map.meters_per_cell must be > 0, at most 20000 cells a side".into(),
             );
+        }
+        if !(self.centre_x_m.is_finite() && self.centre_y_m.is_finite()) {
+            return Err("map.centre_x_m and map.centre_y_m must be finite".into());
         }
         self.insert
             .validate()

@@ -17,6 +17,7 @@
 //! (the largest power of ten that divides it: `1.13486e+09` stands for 10,000 s).
 
 use super::carmen::CarmenLog;
+use super::retime::retime_backward;
 
 /// Share of records repeating the stamp before them from which a log counts as
 /// quantised (a real 10-40 Hz log stamped to the microsecond repeats almost none).
@@ -145,8 +146,8 @@ impl std::fmt::Display for BackwardStamps {
 pub fn derive_backward_times(log: &mut CarmenLog) -> Option<BackwardStamps> {
     let mut lasers: Vec<f64> = log.lasers.iter().map(|l| l.time_s).collect();
     let mut odometry: Vec<f64> = log.odometry.iter().map(|o| o.time_s).collect();
-    let (nl, step_l) = raise_backward(&mut lasers);
-    let (no, step_o) = raise_backward(&mut odometry);
+    let (nl, step_l) = retime_backward(&mut lasers);
+    let (no, step_o) = retime_backward(&mut odometry);
     if nl + no == 0 {
         return None;
     }
@@ -161,40 +162,6 @@ pub fn derive_backward_times(log: &mut CarmenLog) -> Option<BackwardStamps> {
         odometry: no,
         largest_step_s: step_l.max(step_o),
     })
-}
-
-/// Spacing of re-timed records with no room before the next stamp, s.
-const NO_ROOM_STEP_S: f64 = 1e-3;
-
-/// [`derive_backward_times`] on one stream's times: (records re-timed, largest step back).
-fn raise_backward(times: &mut [f64]) -> (usize, f64) {
-    let (mut count, mut largest) = (0usize, 0.0f64);
-    let mut i = 1;
-    while i < times.len() {
-        let latest = times[i - 1];
-        if times[i] >= latest || times[i].is_nan() {
-            i += 1;
-            continue;
-        }
-        // The run of records before `latest`, and the next one at or after it.
-        let start = i;
-        while i < times.len() && times[i] < latest {
-            largest = largest.max(latest - times[i]);
-            i += 1;
-        }
-        let n = i - start;
-        let step = match times.get(i) {
-            Some(&next) if next > latest => (next - latest) / (n + 1) as f64,
-            _ => NO_ROOM_STEP_S,
-        };
-        for j in 0..n {
-            times[start + j] = latest + (j + 1) as f64 * step;
-        }
-        count += n;
-        // A record equal to `latest` right after the run now lies before the run's
-        // last time; the next pass sees it as stamped back and moves it on.
-    }
-    (count, largest)
 }
 
 /// The largest power of ten (from 1 µs to 1e12 s) that divides `t`: the step of a
@@ -299,15 +266,5 @@ mod tests {
         let text: String = ["1.0", "1.0", "2.0"].iter().map(|t| flaser(t)).collect();
         let mut log = parse_carmen(&text, "fine.log").unwrap();
         assert!(derive_backward_times(&mut log).is_none());
-    }
-
-    #[test]
-    fn a_step_back_onto_an_equal_stamp_still_ends_increasing() {
-        let mut t = vec![1.0, 2.0, 1.0, 2.0, 2.0, 5.0];
-        let (n, _) = raise_backward(&mut t);
-        assert!(n >= 1);
-        assert!(t.windows(2).all(|w| w[1] >= w[0]), "{t:?}");
-        assert_eq!(t[0], 1.0);
-        assert_eq!(t[5], 5.0);
     }
 }

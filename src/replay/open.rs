@@ -301,38 +301,74 @@ const MAP_SIZE_STEP_M: f64 = 5.0;
 
 impl OpenedLog {
     /// `map` fitted to a log from outside the course's arena: when some odometry or
-    /// reference pose comes within a metre of the edge of the square centred on the
-    /// origin, the beams are kept to the log's own laser's reach ([`beam_reach_m`], never
-    /// below `insert.max_range_m`) and the square grows to hold every pose plus that
-    /// reach and a metre. Returns the fitted configuration and why, or `None` when `map`
-    /// holds the log (the course's logs keep the course's 5 m beams).
+    /// reference pose comes within a metre of the edge of the map, the beams are kept
+    /// to the log's own laser's reach ([`beam_reach_m`], never below
+    /// `insert.max_range_m`) and the map is centred on the poses' bounding box (the
+    /// reference's when the log has one: the estimate follows it, not the odometry's
+    /// drift), its side the box's larger side plus that reach and a metre each way.
+    /// Returns the fitted configuration and why, or `None` when `map` holds the log
+    /// (the course's logs keep the course's 10 m map and 5 m beams).
     pub fn fit_map(&self, map: &MapConfig) -> Option<(MapConfig, String)> {
         let s = &self.stream;
-        let reach = (s.odometry.iter().map(|o| o.pose))
-            .chain(s.truth.iter().map(|p| p.pose))
-            .map(|p| p.x.abs().max(p.y.abs()))
-            .filter(|r| r.is_finite())
-            .fold(0.0, f64::max);
-        // Poses that keep a metre from the edge fit (the course's 10 m arena logs: the
-        // beams past the edge are walls the map does not need); otherwise the map holds
-        // the poses and the beams' reach.
-        if 2.0 * (reach + 1.0) <= map.size_m {
+        let odometry: Vec<_> = s.odometry.iter().map(|o| o.pose).collect();
+        let reference: Vec<_> = s.truth.iter().map(|p| p.pose).collect();
+        let half = map.size_m / 2.0;
+        let inside = |p: &crate::geometry::Pose2| {
+            (p.x - map.centre_x_m).abs() + 1.0 <= half && (p.y - map.centre_y_m).abs() + 1.0 <= half
+        };
+        let finite = |p: &&crate::geometry::Pose2| p.x.is_finite() && p.y.is_finite();
+        if odometry.iter().chain(&reference).filter(finite).all(inside) {
+            return None;
+        }
+        // The reference frames the map when the estimate starts in it (the estimate
+        // starts at the first odometry pose): then the map follows the reference, not
+        // the odometry's drift.
+        let same_frame = match (odometry.first(), reference.first()) {
+            (Some(o), Some(r)) => o.distance(r) <= SAME_FRAME_M,
+            _ => false,
+        };
+        let track = if same_frame { &reference } else { &odometry };
+        let (mut lo, mut hi) = (
+            (f64::INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
+        for p in track.iter().filter(finite) {
+            lo = (lo.0.min(p.x), lo.1.min(p.y));
+            hi = (hi.0.max(p.x), hi.1.max(p.y));
+        }
+        if !(lo.0 <= hi.0 && lo.1 <= hi.1) {
             return None;
         }
         let beams_m = beam_reach_m(&s.scans)
             .map_or(map.insert.max_range_m, |r| r.max(map.insert.max_range_m));
-        let needed = 2.0 * (reach + beams_m + 1.0);
+        let extent = (hi.0 - lo.0).max(hi.1 - lo.1);
+        let needed = extent + 2.0 * (beams_m + 1.0);
         let size_m = (needed / MAP_SIZE_STEP_M).ceil() * MAP_SIZE_STEP_M;
+        let centre = ((lo.0 + hi.0) / 2.0, (lo.1 + hi.1) / 2.0);
         let pct = BEAM_REACH_SHARE * 100.0;
         let why = format!(
-            "map sized to the log: {size_m} m a side, beams kept to {beams_m} m ({pct:.0} % of its returns are shorter; its poses reach {reach:.1} m from the origin; --stack FILE sets both)"
+            "map sized to the log: {size_m} m a side centred on ({:.1}, {:.1}) m, beams kept to {beams_m} m ({pct:.0} % of its returns are shorter; its {} span {:.1} m x {:.1} m; --stack FILE sets all three)",
+            centre.0,
+            centre.1,
+            if same_frame {
+                "reference poses"
+            } else {
+                "odometry poses"
+            },
+            hi.0 - lo.0,
+            hi.1 - lo.1,
         );
         let mut fitted = *map;
         fitted.size_m = size_m;
+        fitted.centre_x_m = centre.0;
+        fitted.centre_y_m = centre.1;
         fitted.insert.max_range_m = beams_m;
         Some((fitted, why))
     }
 }
+
+/// How close the first odometry and reference poses are when both are in one frame, m.
+const SAME_FRAME_M: f64 = 0.1;
 
 /// Share of a log's returns shorter than the beam length [`beam_reach_m`] picks.
 pub const BEAM_REACH_SHARE: f64 = 0.99;

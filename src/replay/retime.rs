@@ -1,5 +1,8 @@
-//! Re-timing a fixed-rate sensor whose messages were stamped on arrival, in bursts.
+//! Re-timing: a fixed-rate sensor whose messages were stamped on arrival, in bursts
+//! ([`retime_bursts`]), and records stamped before one logged earlier
+//! ([`retime_backward`]).
 //!
+//! Bursts.//!
 //! The drive-square log's motion capture runs at 100 Hz, but its TRUE_POSE messages
 //! arrive in bursts: gaps of 150-370 ms, then a dozen samples 1.5 ms apart (the robot
 //! would be moving at 2.6 m/s between their stamps). Interpolating such a reference at
@@ -18,6 +21,43 @@
 //! stamps become evenly spaced where the arrivals bunched up.
 
 use crate::geometry::StampedPose;
+
+/// Spacing of re-timed records with no room before the next stamp, s.
+const NO_ROOM_STEP_S: f64 = 1e-3;
+
+/// Keeps a stream's records in file order when stamps go back: a run of `n` times
+/// before the latest so far, `t_a`, becomes `t_a + j (t_b - t_a) / (n + 1)`, `j = 1..n`,
+/// up to the next time at or after `t_a`, `t_b` ([`NO_ROOM_STEP_S`] apart when there is
+/// no room); equal times are left alone. Returns (times re-timed, largest step back, s).
+pub fn retime_backward(times: &mut [f64]) -> (usize, f64) {
+    let (mut count, mut largest) = (0usize, 0.0f64);
+    let mut i = 1;
+    while i < times.len() {
+        let latest = times[i - 1];
+        if times[i] >= latest || times[i].is_nan() {
+            i += 1;
+            continue;
+        }
+        // The run of records before `latest`, and the next one at or after it.
+        let start = i;
+        while i < times.len() && times[i] < latest {
+            largest = largest.max(latest - times[i]);
+            i += 1;
+        }
+        let n = i - start;
+        let step = match times.get(i) {
+            Some(&next) if next > latest => (next - latest) / (n + 1) as f64,
+            _ => NO_ROOM_STEP_S,
+        };
+        for j in 0..n {
+            times[start + j] = latest + (j + 1) as f64 * step;
+        }
+        count += n;
+        // A record equal to `latest` right after the run now lies before the run's
+        // last time; the next pass sees it as stamped back and moves it on.
+    }
+    (count, largest)
+}
 
 /// Re-stamps `track` (sorted by time) as described in the module doc; `window` samples
 /// at each end give the rate. Tracks of fewer than 3 samples are left alone.
@@ -107,5 +147,15 @@ mod tests {
         two[1].t = 5.0;
         retime_bursts(&mut two, 5);
         assert_eq!(two[1].t, 5.0);
+    }
+
+    #[test]
+    fn a_step_back_onto_an_equal_stamp_still_ends_increasing() {
+        let mut t = vec![1.0, 2.0, 1.0, 2.0, 2.0, 5.0];
+        let (n, _) = retime_backward(&mut t);
+        assert!(n >= 1);
+        assert!(t.windows(2).all(|w| w[1] >= w[0]), "{t:?}");
+        assert_eq!(t[0], 1.0);
+        assert_eq!(t[5], 5.0);
     }
 }

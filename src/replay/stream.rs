@@ -19,6 +19,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::retime::retime_backward;
 use crate::geometry::StampedPose;
 use crate::lcm::channels::CourseMessage;
 use crate::lcm::log::ReadMode;
@@ -154,6 +155,19 @@ impl SensorStream {
             }
         }
         s.odometry_gate = gate.counts().clone();
+        // Scans stamped before one logged earlier stay in the log's order, re-timed.
+        let mut times: Vec<f64> = s.scans.iter().map(|x| x.time_s).collect();
+        let (back, step_s) = retime_backward(&mut times);
+        if back > 0 {
+            s.damage.push(format!(
+                "{}: {back} scans are stamped earlier than a scan before them (by up to {step_s:.3} s): kept in the log's order, their times derived between their neighbours",
+                path.display()
+            ));
+            s.scans
+                .iter_mut()
+                .zip(times)
+                .for_each(|(x, t)| x.time_s = t);
+        }
         let timing = timing.resolved(&s.scans);
         s.scans = s.scans.into_iter().map(|x| timing.apply(x)).collect();
         s.sort();
