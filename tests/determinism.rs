@@ -1,12 +1,18 @@
 //! Issue 2: the same scenario and seed give byte-identical `slam.tum` whatever the
-//! number of threads (separate processes, so the global thread pool really differs).
+//! number of threads (separate processes, so the global thread pool really differs);
+//! and publishing the run live (`--lcm`) changes nothing of it.
 
 mod common;
 
 use std::process::Command;
 
 fn run(threads: usize, seed: u64) -> Vec<u8> {
-    let out = common::scratch(&format!("determinism_t{threads}_s{seed}"));
+    run_with(threads, seed, "", &[])
+}
+
+/// `botlab run` with `extra` flags, in a folder of its own (`tag`: tests run at once).
+fn run_with(threads: usize, seed: u64, tag: &str, extra: &[&str]) -> Vec<u8> {
+    let out = common::scratch(&format!("determinism_t{threads}_s{seed}{tag}"));
     let status = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args([
             "run",
@@ -19,6 +25,7 @@ fn run(threads: usize, seed: u64) -> Vec<u8> {
             "--out",
         ])
         .arg(&out)
+        .args(extra)
         .current_dir(common::root())
         .status()
         .expect("botlab runs");
@@ -37,4 +44,13 @@ fn slam_tum_is_identical_with_one_and_two_threads() {
     );
     // And the seed matters (the test could fail): another seed gives another trajectory.
     assert_ne!(one, run(2, 8));
+}
+
+#[test]
+fn slam_tum_is_identical_with_and_without_lcm_publishing() {
+    // TTL 0: the datagrams stay on this host (loopback to local subscribers only).
+    let quiet = run_with(2, 7, "_unpublished", &[]);
+    let published = run_with(2, 7, "_lcm", &["--lcm=udpm://239.255.76.67:7667?ttl=0"]);
+    assert!(!quiet.is_empty());
+    assert!(quiet == published, "slam.tum differs with --lcm");
 }

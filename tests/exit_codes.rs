@@ -1,7 +1,7 @@
 //! The `botlab run` binary's exit codes and outputs (README, Commands): Ctrl-C ends the
 //! run after the tick in progress with every output written and `"partial": true`, exit
-//! 130; a mission that fails exits 3; and a run into a folder holding another run's
-//! files leaves none of them looking like its own.
+//! 130; a mission that fails exits 3; a run into a folder holding another run's files
+//! leaves none of them looking like its own; a bad `--lcm` URL is refused at the flag.
 
 mod common;
 
@@ -29,8 +29,8 @@ fn scenario(dir: &Path, name: &str, laps: u32, duration_s: f64) -> PathBuf {
     path
 }
 
-/// Files another run left: a metrics.json and map.png of its own, a slam.log (which
-/// `run` does not write), and a file that is not botlab's.
+/// Files another run left: a metrics.json, map.png and slam.log of its own, and a file
+/// that is not botlab's.
 fn prefill_stale(out: &Path) {
     std::fs::create_dir_all(out).unwrap();
     std::fs::write(
@@ -52,7 +52,16 @@ fn assert_no_stale_files(out: &Path, name: &str) {
     let m = metrics(out);
     assert_eq!(m["name"], name);
     assert_ne!(std::fs::read(out.join("map.png")).unwrap(), b"stale");
-    assert!(!out.join("slam.log").exists(), "a stale slam.log survived");
+    // `run` writes slam.log as `replay` does: the estimates and the map once a second.
+    let (channels, ordered) = common::log_channels(&out.join("slam.log"));
+    assert!(ordered, "slam.log events go back in time");
+    let steps = m["steps"].as_u64().unwrap();
+    assert_eq!(
+        channels["SLAM_MAP"],
+        common::slam_maps_for(steps),
+        "{channels:?}"
+    );
+    assert!(channels["SLAM_POSE"] > 0, "{channels:?}");
     assert_eq!(
         std::fs::read_to_string(out.join("notes.txt")).unwrap(),
         "mine"
@@ -136,4 +145,29 @@ fn bad_input_exits_1() {
         .unwrap();
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).starts_with("error: "));
+}
+
+#[test]
+fn a_bad_lcm_url_is_refused_naming_the_flag() {
+    let dir = common::scratch("exit_codes_bad_lcm");
+    for url in [
+        "udpm://10.1.2.3:7667",
+        "udpm://239.255.76.67:7667?ttl=x",
+        "tcpq://x",
+    ] {
+        let output = Command::new(env!("CARGO_BIN_EXE_botlab"))
+            .args(["run", "scenarios/smoke.ron", "--quiet", "--out"])
+            .arg(dir.join("out"))
+            .arg(format!("--lcm={url}"))
+            .current_dir(common::root())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{url}: {stderr}");
+        assert!(
+            stderr.contains("--lcm") && stderr.contains(url),
+            "{url}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
 }

@@ -26,9 +26,15 @@ fn run(timing: ScanTiming, name: &str) -> Metrics {
         progress: false,
         start: None,
     };
+    let scans = stream.scans.len();
     let m = replay(&log, stream, &opts).expect("replay");
     eprintln!("{name}: {m:?}");
-    assert!(out.join("slam.log").exists());
+    // slam.log: every estimate, the map once a second and at the end, in time order.
+    let (channels, ordered) = common::log_channels(&out.join("slam.log"));
+    assert!(ordered, "slam.log events go back in time");
+    assert_eq!(channels["SLAM_POSE"], scans, "one estimate per scan");
+    assert_eq!(channels["SLAM_MAP"], common::slam_maps_for(m.steps));
+    assert_eq!(channels["SLAM_PARTICLES"], 1);
     m
 }
 

@@ -17,13 +17,10 @@ import collections
 import sys
 
 
-def main(argv):
-    if len(argv) != 3:
-        print(__doc__, file=sys.stderr)
-        return 2
-    log_path, gen_dir = argv[1], argv[2]
+def course_types(gen_dir):
+    """Channel -> generated class, as the course code publishes them (check_live.py
+    uses it too). GENERATED_PYTHON_DIR (lcm-gen's --ppath) goes on sys.path."""
     sys.path.insert(0, gen_dir)
-    import lcm  # the `lcm` PyPI package
     # check_log.sh generates with `--package-prefix botlab_lcm`: the .lcm files are
     # package-less like the course's, and lcm-gen's Python output for package-less
     # nested types (particles_t, robot_path_t) imports the module where it needs the
@@ -32,8 +29,7 @@ def main(argv):
                             occupancy_grid_t, odometry_t, particles_t, pose_xyt_t,
                             robot_path_t, timestamp_t)
 
-    # Channel -> type, as the course code publishes them.
-    types = {
+    return {
         "LIDAR": lidar_t,
         "ODOMETRY": odometry_t,
         "TRUE_POSE": pose_xyt_t,
@@ -46,6 +42,16 @@ def main(argv):
         "MBOT_IMU": mbot_imu_t,
         "MBOT_TIMESYNC": timestamp_t,
     }
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    log_path, gen_dir = argv[1], argv[2]
+    import lcm  # the `lcm` PyPI package
+
+    types = course_types(gen_dir)
     decoded = collections.Counter()
     skipped = collections.Counter()
     failures = 0

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use crate::lcm::udpm::UdpmUrl;
 use crate::run::hooks::Speed;
 
 /// botlab: mapping, particle-filter SLAM, planning, exploration and control for the MBot.
@@ -229,6 +230,13 @@ pub struct LiveArgs {
     /// as fast as the CPU allows (the default).
     #[arg(long, value_parser = Speed::parse)]
     pub speed: Option<Speed>,
+    /// Publish the run live in the course's LCM types (SLAM_POSE, SLAM_PARTICLES,
+    /// SLAM_MAP once a second, LIDAR, ODOMETRY, TRUE_POSE, CONTROLLER_PATH) to this LCM
+    /// multicast URL (default LCM's own, udpm://239.255.76.67:7667?ttl=0: this host
+    /// only). Give the URL as `--lcm=URL` or after the log/scenario.
+    #[arg(long, value_name = "URL", num_args = 0..=1,
+          default_missing_value = crate::lcm::udpm::DEFAULT_URL, value_parser = UdpmUrl::parse)]
+    pub lcm: Option<UdpmUrl>,
 }
 
 /// The task of `botlab robot`.

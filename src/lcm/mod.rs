@@ -1,6 +1,7 @@
 //! LCM, as the MBot course speaks it: the message encoding, the course's message types
 //! and channels, and the event-log files. Replay reads logs with it; the hardware
-//! plugin records with it; `botlab replay` writes `slam.log` with it.
+//! plugin records with it; `botlab run` and `replay` write `slam.log` with it, and with
+//! `--lcm` publish live over its UDP multicast transport (`udpm`).
 
 pub mod channels;
 pub mod codec;
@@ -11,3 +12,5 @@ pub mod log;
 pub mod log_io;
 pub mod slam_types;
 pub mod types;
+pub mod udpm;
+pub mod udpm_sender;

@@ -1,6 +1,6 @@
 //! The files of a finished run: trajectories (TUM), the map (course `.map`, ROS
-//! PGM/YAML, a PNG picture), `localization.csv`, and `slam.log` in the course's LCM
-//! types.
+//! PGM/YAML, a PNG picture), `localization.csv`; `slam.log` is written as the run goes
+//! (`slam_log`).
 
 use std::path::Path;
 
@@ -18,10 +18,6 @@ use super::tum::write_tum;
 use crate::core::LocalizationState;
 use crate::exploration::plugin::Exploration;
 use crate::geometry::{Pose2, StampedPose};
-use crate::lcm::codec::LcmMessage;
-use crate::lcm::log_io::LogWriter;
-use crate::lcm::slam_types::{OccupancyGridMsg, ParticleMsg, ParticlesMsg};
-use crate::lcm::types::PoseMsg;
 use crate::localization::particles::Particles;
 use crate::localization::plugin::ParticleSet;
 use crate::mapping::plugin::OccupancyMap;
@@ -36,7 +32,7 @@ fn particles(app: &App) -> Particles {
 }
 
 /// Every file a run writes into its output folder (`write_outputs`, `write_metrics`,
-/// `write_slam_log`).
+/// `slam_log::SlamLog`).
 pub const OUTPUT_FILES: [&str; 10] = [
     "slam.tum",
     "truth.tum",
@@ -126,45 +122,5 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
         .collect();
     img.draw_track(&path, PATH_COLOR);
     img.save_png(&dir.join("map.png"))?;
-    Ok(())
-}
-
-/// Writes `slam.log`: SLAM_POSE at every estimate, then the final SLAM_PARTICLES and
-/// SLAM_MAP, in the course's types, so the course's tools can read the run.
-pub fn write_slam_log(app: &App, path: &Path) -> Result<()> {
-    let w = app.world();
-    let record = w.resource::<RunRecord>();
-    let mut log =
-        LogWriter::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let micros = |t: f64| (t * 1e6).round() as i64;
-    for p in &record.estimates {
-        log.write_event(micros(p.t), "SLAM_POSE", &PoseMsg::from_stamped(p).encode())?;
-    }
-    let t = record.estimates.last().map_or(0.0, |p| p.t);
-    let particles = &particles(app);
-    let msg = ParticlesMsg {
-        utime: micros(t),
-        particles: (0..particles.len())
-            .map(|i| {
-                let pose = PoseMsg::from_stamped(&StampedPose {
-                    t,
-                    pose: particles.pose(i),
-                });
-                ParticleMsg {
-                    pose,
-                    parent_pose: pose,
-                    weight: particles.weight[i],
-                }
-            })
-            .collect(),
-    };
-    log.write_event(micros(t), "SLAM_PARTICLES", &msg.encode())?;
-    let map = &w.resource::<OccupancyMap>().grid;
-    log.write_event(
-        micros(t),
-        "SLAM_MAP",
-        &OccupancyGridMsg::from_grid(map, micros(t)).encode(),
-    )?;
-    log.flush()?;
     Ok(())
 }

@@ -1,5 +1,7 @@
-//! Run outputs: trajectories (TUM), map files, the map picture and metrics.
+//! Run outputs: trajectories (TUM), map files, the map picture, metrics, `slam.log`, and
+//! the stack's state in the course's LCM messages (`course_lcm`, also for `--lcm`).
 
+pub mod course_lcm;
 pub mod coverage;
 pub mod files;
 pub mod localization_csv;
@@ -7,4 +9,5 @@ pub mod metrics;
 pub mod record;
 pub mod render;
 pub mod report;
+pub mod slam_log;
 pub mod tum;

@@ -1,6 +1,7 @@
 //! `botlab replay`: a recorded log through the same stack as a simulated run, with the
 //! replay source in place of the simulator, on stepped time until the log is used up;
-//! then the outputs, plus `slam.log` (the estimate in the course's LCM types).
+//! then the outputs; `slam.log` (the estimate in the course's LCM types) is written as
+//! it goes.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -15,11 +16,12 @@ use crate::app::{StackSetup, build_app};
 use crate::config::StackConfig;
 use crate::core::schedule::TICK_PERIOD_S;
 use crate::geometry::Pose2;
-use crate::output::files::{clear_outputs, write_outputs, write_slam_log};
+use crate::output::files::{clear_outputs, write_outputs};
 use crate::output::record::RunRecord;
 use crate::output::report::{
     LogFacts, Metrics, RecordCounts, RunFacts, Source, collect_metrics, write_metrics,
 };
+use crate::output::slam_log::SlamLog;
 use crate::replay::open::{LogFormat, OpenedLog};
 use crate::replay::plugin::{MAX_IDLE_TICKS, ReplayPlugin, ReplayState};
 use crate::replay::retime::retime_bursts;
@@ -183,16 +185,18 @@ pub fn replay_with(
         pace: pace.as_deref(),
         ..Default::default()
     };
+    let mut slam_log = SlamLog::create(&opts.out_dir.join("slam.log"))?;
     let report = run_loop(&mut app, Clock::Stepped, &stop, |app, t| {
         if let Some(b) = &bar {
             b.set_position(t.ticks);
         }
+        slam_log.after_tick(app);
         hooks.after_tick(app, t)
     });
     finish_bar(bar, report.ticks);
     write_outputs(&app, &opts.out_dir)
         .with_context(|| format!("writing outputs to {}", opts.out_dir.display()))?;
-    write_slam_log(&app, &opts.out_dir.join("slam.log"))?;
+    slam_log.finish(&app)?;
     let state = app.world().resource::<ReplayState>();
     facts_log.gaps_skipped = (state.gaps_skipped, state.skipped_s);
     let truth = &app.world().resource::<RunRecord>().truth;

@@ -1,6 +1,7 @@
 //! `botlab run`: a scenario in simulation. Builds the simulator and the stack, ticks on
 //! stepped time until the task completes or the scenario's time runs out, then writes
-//! the outputs (and, if asked, the run's sensor stream as a RON recording).
+//! the outputs (and, if asked, the run's sensor stream as a RON recording); `slam.log`
+//! is written as it goes, as `replay` writes it.
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -18,6 +19,7 @@ use crate::core::schedule::TICK_PERIOD_S;
 use crate::output::files::{clear_outputs, write_outputs};
 use crate::output::record::RunRecord;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
+use crate::output::slam_log::SlamLog;
 use crate::replay::recording::{Recording, write_recording};
 use crate::run::scenario::Scenario;
 use crate::sensor::Odometry;
@@ -139,12 +141,14 @@ pub fn run_scenario_with(
         pace: pace.as_deref(),
         ..Default::default()
     };
+    let mut slam_log = SlamLog::create(&out_dir.join("slam.log"))?;
     let report = run_loop(&mut app, Clock::Stepped, &stop, |app, t| {
         if let Some(b) = &bar
             && t.ticks % 10 == 0
         {
             b.set_position(t.ticks);
         }
+        slam_log.after_tick(app);
         hooks.after_tick(app, t)
     });
     finish_bar(bar, report.ticks);
@@ -191,6 +195,7 @@ pub fn run_scenario_with(
     write_outputs(&app, &out_dir)
         .with_context(|| format!("writing outputs to {}", out_dir.display()))?;
     write_metrics(&metrics, &out_dir)?;
+    slam_log.finish(&app)?;
     hooks.finished(&mut app, &report);
     Ok(metrics)
 }

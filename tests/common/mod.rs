@@ -26,3 +26,27 @@ pub fn shared_data(rel: &str) -> PathBuf {
     );
     p
 }
+
+/// Events per channel of an LCM log (a run's `slam.log`), and whether their timestamps
+/// never go back.
+pub fn log_channels(path: &std::path::Path) -> (std::collections::BTreeMap<String, usize>, bool) {
+    use botlab::lcm::log::ReadMode;
+    let file = botlab::lcm::log_io::LogFile::open(path).expect("the log reads");
+    let out = file.read(ReadMode::Strict);
+    assert!(out.damage.is_empty(), "{:?}", file.describe_damage(&out));
+    let mut counts = std::collections::BTreeMap::new();
+    for e in &out.events {
+        *counts.entry(e.channel.clone()).or_insert(0) += 1;
+    }
+    let ordered = out
+        .events
+        .windows(2)
+        .all(|w| w[0].timestamp_us <= w[1].timestamp_us);
+    (counts, ordered)
+}
+
+/// SLAM_MAP events a `slam.log` of `ticks` ticks holds: one on the first tick, one
+/// every 10 ticks (a second) after, and the final map.
+pub fn slam_maps_for(ticks: u64) -> usize {
+    (ticks as usize).div_ceil(10) + 1
+}

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Issue 14's live LCM check: a subscriber using the reference LCM (check_live.py, with
+# the classes lcm_env.sh generates) listens while `botlab replay LOG --lcm URL --speed 1`
+# runs, and must receive SLAM_POSE at 9 Hz or more and a SLAM_MAP that decodes.
+#
+# Usage: assets/lcmtypes/check_live.sh BOTLAB LOG OUT
+#   BOTLAB  the botlab binary; LOG  the log to replay (in real time); OUT  its outputs.
+# LCM_URL overrides the URL. The default is LCM's own group and port with ttl=0, so the
+# datagrams never leave this host (Linux loops multicast back to local subscribers over
+# the interface of the group's route; a host with no route at all needs
+# `ip route add 224.0.0.0/4 dev lo`). recv_buf_size is the subscriber's kernel receive
+# buffer (LCM advises a large one for large messages); botlab accepts and ignores it.
+set -euo pipefail
+
+if [ "$#" -ne 3 ]; then
+    echo "usage: $0 BOTLAB LOG OUT" >&2
+    exit 2
+fi
+botlab="$1" log="$2" out="$3"
+url="${LCM_URL:-udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304}"
+
+source "$(dirname "${BASH_SOURCE[0]}")/lcm_env.sh"
+
+"$py" "$here/check_live.py" "$url" "$gen" "$work/ready" "$work/done" &
+sub=$!
+# The subscriber is listening once it has made the ready file (LCM's self-test done).
+for _ in $(seq 300); do
+    [ -f "$work/ready" ] && break
+    kill -0 "$sub" 2>/dev/null || break
+    sleep 0.1
+done
+if [ ! -f "$work/ready" ]; then
+    echo "the LCM subscriber did not start" >&2
+    kill "$sub" 2>/dev/null || true
+    exit 1
+fi
+status=0
+"$botlab" replay "$log" --quiet --out "$out" --speed 1 --lcm="$url" || status=$?
+touch "$work/done"
+wait "$sub" || status=1
+exit "$status"
