@@ -4,15 +4,17 @@ URL` publishes, decodes every message of the course channels with the Python cla
 lcm-gen made from assets/lcmtypes/*.lcm, and checks what issue 14 asks of a real-time
 replay: SLAM_POSE at 9 Hz or more, and a SLAM_MAP that decodes.
 
-Usage: check_live.py URL GENERATED_PYTHON_DIR READY_FILE DONE_FILE [MIN_HZ]
+Usage: check_live.py URL GENERATED_PYTHON_DIR READY_FILE DONE_FILE [MIN_HZ [PARTICLES]]
 
 Subscribes, then creates READY_FILE (the caller starts botlab after it exists), and
 listens until DONE_FILE exists (botlab has exited), then reads for one more second.
 The SLAM_POSE rate is the count received over the time from the first to the last one
 received: the whole replay, so a single slow tick (a busy machine) does not decide it.
 A SLAM_MAP passes when it decodes and its num_cells is width * height. Every received
-message of a course channel must decode. Prints the counts; exits 1 on a failed check,
-2 on bad usage. Gives up after 600 s.
+message of a course channel must decode. With PARTICLES, a SLAM_PARTICLES of that many
+particles must decode too: past 1364 particles (65 kB) it travels as LC03 fragments, so
+this checks botlab's fragments against the reference reassembly. MIN_HZ defaults to 9.
+Prints the counts; exits 1 on a failed check, 2 on bad usage. Gives up after 600 s.
 """
 
 import collections
@@ -23,11 +25,12 @@ import time
 
 
 def main(argv):
-    if len(argv) not in (5, 6):
+    if len(argv) not in (5, 6, 7):
         print(__doc__, file=sys.stderr)
         return 2
     url, gen_dir, ready_file, done_file = argv[1:5]
-    min_hz = float(argv[5]) if len(argv) == 6 else 9.0
+    min_hz = float(argv[5]) if len(argv) >= 6 else 9.0
+    want_particles = int(argv[6]) if len(argv) == 7 else None
     import lcm  # the `lcm` PyPI package
 
     from check_log import course_types  # beside this script
@@ -37,6 +40,7 @@ def main(argv):
     failures = []
     pose_times = []
     maps = []
+    particle_sets = collections.Counter()
 
     def handle(channel, data):
         now = time.monotonic()
@@ -53,6 +57,8 @@ def main(argv):
             pose_times.append(now)
         elif channel == "SLAM_MAP":
             maps.append((msg.width, msg.height, msg.num_cells, msg.meters_per_cell))
+        elif channel == "SLAM_PARTICLES":
+            particle_sets[msg.num_particles] += 1
 
     lc = lcm.LCM(url)
     sub = lc.subscribe(".*", handle)
@@ -96,6 +102,13 @@ def main(argv):
     if not good_maps:
         print("FAIL no SLAM_MAP with num_cells == width * height decoded", file=sys.stderr)
         ok = False
+    if want_particles is not None:
+        got = particle_sets[want_particles]
+        print(f"SLAM_PARTICLES of {want_particles} particles decoded: {got}")
+        if got == 0:
+            print(f"FAIL no SLAM_PARTICLES of {want_particles} particles decoded",
+                  file=sys.stderr)
+            ok = False
     print("live LCM check:", "OK" if ok else "FAILED")
     return 0 if ok else 1
 

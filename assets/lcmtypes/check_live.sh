@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Issue 14's live LCM check: a subscriber using the reference LCM (check_live.py, with
 # the classes lcm_env.sh generates) listens while `botlab replay LOG --lcm URL --speed 1`
-# runs, and must receive SLAM_POSE at 9 Hz or more and a SLAM_MAP that decodes.
+# runs, and must receive SLAM_POSE at 9 Hz or more and a SLAM_MAP that decodes; then,
+# during a replay with 3000 particles, a SLAM_PARTICLES that LCM reassembled from
+# botlab's LC03 fragments.
 #
 # Usage: assets/lcmtypes/check_live.sh BOTLAB LOG OUT
 #   BOTLAB  the botlab binary; LOG  the log to replay (in real time); OUT  its outputs.
@@ -21,21 +23,37 @@ url="${LCM_URL:-udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304}"
 
 source "$(dirname "${BASH_SOURCE[0]}")/lcm_env.sh"
 
-"$py" "$here/check_live.py" "$url" "$gen" "$work/ready" "$work/done" &
-sub=$!
-# The subscriber is listening once it has made the ready file (LCM's self-test done).
-for _ in $(seq 300); do
-    [ -f "$work/ready" ] && break
-    kill -0 "$sub" 2>/dev/null || break
-    sleep 0.1
-done
-if [ ! -f "$work/ready" ]; then
-    echo "the LCM subscriber did not start" >&2
-    kill "$sub" 2>/dev/null || true
-    exit 1
-fi
+# listen MIN_HZ PARTICLES BOTLAB_ARGS...: runs botlab with BOTLAB_ARGS while
+# check_live.py listens (PARTICLES empty: no particle-count check).
+listen() {
+    local min_hz="$1" particles="$2"
+    shift 2
+    rm -f "$work/ready" "$work/done"
+    "$py" "$here/check_live.py" "$url" "$gen" "$work/ready" "$work/done" "$min_hz" $particles &
+    local sub=$!
+    # The subscriber is listening once it has made the ready file (LCM's self-test done).
+    for _ in $(seq 300); do
+        [ -f "$work/ready" ] && break
+        kill -0 "$sub" 2>/dev/null || break
+        sleep 0.1
+    done
+    if [ ! -f "$work/ready" ]; then
+        echo "the LCM subscriber did not start" >&2
+        kill "$sub" 2>/dev/null || true
+        return 1
+    fi
+    local status=0
+    "$botlab" "$@" --lcm="$url" || status=$?
+    touch "$work/done"
+    wait "$sub" || status=1
+    return "$status"
+}
+
 status=0
-"$botlab" replay "$log" --quiet --out "$out" --speed 1 --lcm="$url" || status=$?
-touch "$work/done"
-wait "$sub" || status=1
+echo "== real-time replay: SLAM_POSE at 9 Hz or more, SLAM_MAP decodes"
+listen 9 "" replay "$log" --quiet --out "$out" --speed 1 || status=1
+# 3000 particles are 144 kB: SLAM_PARTICLES goes as three LC03 fragments, which the
+# reference LCM must put back together (as fast as possible: the rate is not checked).
+echo "== fragmented messages: SLAM_PARTICLES of 3000 particles decodes"
+listen 0 3000 replay "$log" --quiet --out "$out-fragments" --particles 3000 || status=1
 exit "$status"
