@@ -362,11 +362,14 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
         ron::ser::to_string_pretty(&cfg, Default::default()).unwrap(),
     )
     .unwrap();
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
+    // Published live too (TTL 0: this host only), which must not disturb the robot.
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["robot", "--task", "looper", "--out"])
         .arg(&out)
         .arg(&config)
+        .arg("--lcm=udpm://239.255.76.67:7667?ttl=0")
         .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("botlab robot starts");
     // Act: once the robot moves, SIGTERM.
@@ -390,12 +393,22 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
         .status()
         .unwrap();
     assert!(kill.success());
-    let status = child.wait().unwrap();
+    let output = child.wait_with_output().unwrap();
+    let status = output.status;
+    let stderr = String::from_utf8_lossy(&output.stderr);
     let board = rig.board.control.log();
     drop(rig);
     // Assert: a clean exit, a stop sent after the signal and nothing but stops after
     // it, and a log that reads back.
-    assert!(status.success(), "{status:?}");
+    assert!(status.success(), "{status:?}: {stderr}");
+    // The publisher's closing figures: messages went out, none failed.
+    let published = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("lcm: "))
+        .unwrap_or_else(|| panic!("no lcm summary in {stderr}"));
+    let messages: u64 = published.split(' ').next().unwrap().parse().unwrap();
+    assert!(messages > 0, "{published}");
+    assert!(published.contains(" 0 send errors"), "{published}");
     let after: Vec<_> = board.commands.iter().filter(|c| c.0 >= signalled).collect();
     let first_stop = after
         .iter()

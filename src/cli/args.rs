@@ -270,6 +270,9 @@ pub struct RobotArgs {
     /// Stop after this many seconds.
     #[arg(long, value_parser = positive_seconds)]
     pub duration: Option<f64>,
+    /// Watching the robot (`--speed` does not apply: it runs on the wall clock).
+    #[command(flatten)]
+    pub live: LiveArgs,
 }
 
 /// Parses `X,Y`.
