@@ -7,7 +7,7 @@ use super::args::LiveArgs;
 use crate::run::hooks::{Hooks, Speed};
 use crate::run::lcm_live::LcmLive;
 
-/// The hooks of `run` and `replay` for `live`: paced when `--speed` is given (as fast
+/// The hooks of `run`, `replay` and `robot` for `live`: paced when `--speed` is given (as fast
 /// as possible otherwise), published live with `--lcm`.
 pub fn live_hooks(live: &LiveArgs) -> Result<Hooks> {
     let speed = live.speed.filter(|s| *s != Speed::Max);
