@@ -9,7 +9,26 @@ use botlab::config::StackOverrides;
 use botlab::run::sim::RunOptions;
 use clap::Parser;
 
+/// Exit status of a program whose reader went away (128 + SIGPIPE), as a C tool's.
+const BROKEN_PIPE_EXIT: i32 = 141;
+
 fn main() -> ExitCode {
+    // `botlab ... | head`: once the reader has gone, printing fails; the outputs are
+    // written by then, so end quietly, as a C tool killed by SIGPIPE does, not with a
+    // panic (Rust ignores SIGPIPE and `println!` panics on the broken pipe).
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.contains("Broken pipe") {
+            std::process::exit(BROKEN_PIPE_EXIT);
+        }
+        default_hook(info);
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         None => commands::run(

@@ -3,6 +3,7 @@
 
 pub mod confidence;
 pub mod config;
+pub mod field_update;
 pub mod free_space;
 pub mod kld;
 pub mod motion_model;

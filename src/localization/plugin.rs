@@ -15,6 +15,7 @@ use bevy_ecs::prelude::*;
 
 use super::confidence::Confidence;
 use super::config::FilterConfig;
+use super::field_update::changed_box;
 use super::free_space::FreeSpace;
 use super::motion_model::predict;
 use super::particles::Particles;
@@ -124,26 +125,34 @@ fn likelihood(
         // change log odds but not which cells are obstacles; those keep the model
         // instead of paying for a distance transform (in SLAM it was a third of a
         // replay once the likelihood ran in SIMD).
+        // Where they did change, a likelihood field is refreshed around the change
+        // (`field_update`, exact) rather than transformed whole.
         let threshold = config.sensor_model.occupied_threshold();
         let (geometry, obstacles) = &mut state.model_obstacles;
-        let same = *geometry == Some(map.grid.geometry)
-            && obstacles.len() == map.grid.cells.len()
-            && obstacles
-                .iter()
-                .zip(&map.grid.cells)
-                .all(|(&o, &c)| o == (c > threshold));
-        match &mut state.model {
-            Some((version, _)) if same => *version = map.version,
-            _ => {
-                *geometry = Some(map.grid.geometry);
-                obstacles.clear();
-                obstacles.extend(map.grid.cells.iter().map(|&c| c > threshold));
-                state.model = Some((
-                    map.version,
-                    SensorModel::build(&config.sensor_model, &map.grid),
-                ));
+        let now: Vec<bool> = map.grid.cells.iter().map(|&c| c > threshold).collect();
+        let comparable = *geometry == Some(map.grid.geometry) && obstacles.len() == now.len();
+        let changed = comparable
+            .then(|| changed_box(map.grid.geometry.width, obstacles, &now))
+            .flatten();
+        let kept = match (&mut state.model, comparable) {
+            (Some((version, model)), true) => {
+                let ok =
+                    changed.is_none_or(|b| model.refresh_field(&config.sensor_model, &map.grid, b));
+                if ok {
+                    *version = map.version;
+                }
+                ok
             }
+            _ => false,
+        };
+        if !kept {
+            *geometry = Some(map.grid.geometry);
+            state.model = Some((
+                map.version,
+                SensorModel::build(&config.sensor_model, &map.grid),
+            ));
         }
+        *obstacles = now;
     }
     let model = &state.model.as_ref().expect("built above").1;
     log_likelihoods_with(
