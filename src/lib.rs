@@ -23,3 +23,4 @@ pub mod run;
 pub mod scan;
 pub mod sensor;
 pub mod sim;
+pub mod view;

@@ -68,6 +68,7 @@ fn main() -> ExitCode {
         }) => commands::set_threads(threads)
             .and_then(|()| botlab::eval::particle_bench::bench_particles(&log, quick))
             .map(|()| ExitCode::SUCCESS),
+        Some(Command::View { dir, addr }) => commands::view_dir(&dir, addr),
         Some(Command::Relations {
             trajectory,
             relations,

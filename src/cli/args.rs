@@ -106,6 +106,15 @@ pub enum Command {
     /// 10 Hz on the wall clock, every received message recorded to an LCM log (replay
     /// it with `botlab replay LOG`). Ctrl-C or SIGTERM stops the robot, then exits.
     Robot(RobotArgs),
+    /// Shows a finished run's or replay's outputs (map, trajectories, localization.csv)
+    /// in the cockpit, with a time slider; serves until Ctrl-C.
+    View {
+        /// The output folder (`out/<name>` of `run` or `replay`).
+        dir: PathBuf,
+        /// Where to serve (default 127.0.0.1:8714).
+        #[arg(long, default_value = "127.0.0.1", value_parser = crate::view::parse_view_addr)]
+        addr: std::net::SocketAddr,
+    },
     /// Scores a TUM trajectory with the Kümmerle et al. relations metric.
     Relations {
         /// The trajectory (TUM rows).
@@ -229,6 +238,14 @@ pub struct LiveArgs {
     /// as fast as the CPU allows (the default).
     #[arg(long, value_parser = Speed::parse)]
     pub speed: Option<Speed>,
+    /// Serve the cockpit (a web page: map, rays, particles, traces, status; goals, Drive
+    /// Mode, pause, step, speed) on ADDR (default 127.0.0.1:8714; another address than
+    /// loopback needs the token printed at start for controls). Paces at real time
+    /// unless `--speed` says otherwise; the run stays up after its task until its time
+    /// limit or Ctrl-C. Put it last or write `--view=ADDR`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
+          value_parser = crate::view::parse_view_addr)]
+    pub view: Option<std::net::SocketAddr>,
 }
 
 /// The task of `botlab robot`.

@@ -19,6 +19,7 @@ use crate::replay::stream::ScanTiming;
 use crate::run::replay::{ReplayOptions, replay_with};
 use crate::run::scenario::Scenario;
 use crate::run::sim::{RunOptions, run_scenario_with};
+use crate::view::status::SourceKind;
 
 /// The exit codes of `botlab` (README, Commands).
 pub mod exit {
@@ -116,7 +117,7 @@ pub fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&live)?;
+    let mut hooks = live_hooks(&live, SourceKind::Sim)?;
     let m = run_scenario_with(
         &scenario,
         &RunOptions {
@@ -193,7 +194,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         start: log.start,
     };
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&args.live)?;
+    let mut hooks = live_hooks(&args.live, SourceKind::Replay)?;
     let m = replay_with(&args.log, log, &opts, Some(stop), &mut hooks)?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
@@ -370,4 +371,18 @@ pub fn config(plain: bool) -> Result<ExitCode> {
         print!("{}", crate::config::DEFAULT_STACK_RON);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab view DIR`: a finished run's outputs in the cockpit, served until Ctrl-C.
+pub fn view_dir(dir: &Path, addr: std::net::SocketAddr) -> Result<ExitCode> {
+    let state = crate::view::recorded::load_recorded(dir)?;
+    let server = crate::view::start_recorded(addr, state)?;
+    println!(
+        "view of {}: {} (Ctrl-C to stop)",
+        dir.display(),
+        server.url()
+    );
+    loop {
+        std::thread::park();
+    }
 }

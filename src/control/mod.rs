@@ -3,5 +3,6 @@
 pub mod plugin;
 pub mod rtr;
 pub mod task;
+pub mod teleop;
 
 pub use rtr::{RtrConfig, RtrController, RtrPhase, Waypoint};

@@ -6,6 +6,7 @@ use bevy_ecs::prelude::*;
 use serde::Serialize;
 
 use super::rtr::{RtrConfig, RtrController, RtrPhase, Waypoint};
+use super::teleop::{Teleop, clamp_command};
 use crate::core::schedule::{RobotSystems, Tick};
 use crate::core::{CommandOut, LocalizationState, PoseEstimate};
 use crate::sensor::VelocityCommand;
@@ -62,14 +63,20 @@ impl Mission {
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig(pub RtrConfig);
 
-/// RTR control: drives toward the current waypoint; moves on when the controller is done with it.
+/// RTR control: drives toward the current waypoint; moves on when the controller is done
+/// with it. A held manual command ([`Teleop`]) goes out instead, the mission waiting.
 fn rtr_control(
     estimate: Res<PoseEstimate>,
     config: Res<ControllerConfig>,
+    teleop: Res<Teleop>,
     mut mission: ResMut<Mission>,
     mut out: ResMut<CommandOut>,
 ) {
     out.0 = VelocityCommand::default();
+    if let Some(cmd) = teleop.command {
+        out.0 = clamp_command(cmd, &config.0);
+        return;
+    }
     if !estimate.valid {
         // No pose to steer by: turn in place while the filter searches (safe for a
         // disc, and it shows the lidar the room from changing headings).
@@ -112,6 +119,7 @@ impl Plugin for ControlPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(Mission::new(self.waypoints.clone()))
             .insert_resource(ControllerConfig(self.config))
+            .init_resource::<Teleop>()
             .add_systems(Tick, rtr_control.in_set(RobotSystems::Control));
     }
 }

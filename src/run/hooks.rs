@@ -185,6 +185,9 @@ pub struct Hooks {
     pub observers: Vec<Box<dyn TickObserver>>,
     /// The pace of a stepped run (none: as fast as possible).
     pub pace: Option<Arc<Pace>>,
+    /// A run in simulation goes on after its task is done, until its time limit or a
+    /// stop (a view that steers it wants the robot to stay: more goals may come).
+    pub keep_running: bool,
 }
 
 impl std::fmt::Debug for Hooks {
@@ -192,6 +195,7 @@ impl std::fmt::Debug for Hooks {
         f.debug_struct("Hooks")
             .field("observers", &self.observers.len())
             .field("pace", &self.pace)
+            .field("keep_running", &self.keep_running)
             .finish()
     }
 }
@@ -202,6 +206,7 @@ impl Hooks {
         Self {
             observers: Vec::new(),
             pace: speed.map(|s| Arc::new(Pace::new(s))),
+            keep_running: false,
         }
     }
 

@@ -134,7 +134,7 @@ pub fn run_scenario_with(
     let pace = hooks.pace.clone();
     let stop = StopWhen {
         max_ticks: Some(max_ticks),
-        task_done: true,
+        task_done: !hooks.keep_running,
         flag: stop,
         pace: pace.as_deref(),
         ..Default::default()

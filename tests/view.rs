@@ -1,0 +1,431 @@
+//! The cockpit (`--view`, `botlab view DIR`, `/api/`): a real headless Chromium drives
+//! the page against a running simulation; the API refuses controls without the token
+//! on a non-loopback bind; a fuzzed stream of browser messages is counted and ignored;
+//! a run watched by a viewer writes the same trajectory as an unwatched one.
+//!
+//! The browser test needs Debian's `chromium` (and Node for its DevTools client, in
+//! tests/browser/cockpit.mjs); it fails, saying how to install them, when they are
+//! missing (`.ci/run` installs them). `CHROMIUM=/path` chooses another browser.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use botlab::run::hooks::Hooks;
+use botlab::run::scenario::Scenario;
+use botlab::run::sim::{RunOptions, run_scenario_with};
+use botlab::view::commands::parse_request;
+use botlab::view::start_live;
+use botlab::view::status::SourceKind;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// A scenario for driving by hand: the Looper arena, no task (the robot waits for
+/// goals), faster limits than the report's so the test's goal is reached soon.
+fn playground(dir: &Path) -> PathBuf {
+    let map = common::root().join("assets/hex_arena.map");
+    let p = dir.join("playground.ron");
+    std::fs::write(
+        &p,
+        format!(
+            r#"(
+    name: "playground",
+    world: MapFile("{}"),
+    start: (x: 0.0, y: 0.0, theta: 0.0),
+    stack: (filter: (particles: 300), controller: (max_linear_mps: 0.3, max_angular_radps: 1.5)),
+    task: Waypoints([]),
+    duration_s: 3000.0,
+    seed: 3,
+)"#,
+            map.display()
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// A `botlab` child, killed when dropped.
+struct Botlab(Child);
+
+impl Drop for Botlab {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts `botlab ARGS` and waits for the `view: URL` line it prints.
+fn start_botlab(args: &[&str]) -> (Botlab, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start botlab");
+    let stderr = child.stderr.take().unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    for pipe in [Box::new(stderr) as Box<dyn Read + Send>, Box::new(stdout)] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+    }
+    let guard = Botlab(child);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let line = rx
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .expect("botlab printed no `view:` URL");
+        if let Some(i) = line.find("http://") {
+            let url = line[i..].split_whitespace().next().unwrap().to_string();
+            return (guard, url);
+        }
+    }
+}
+
+fn chromium() -> String {
+    let c = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    assert!(
+        Path::new(&c).exists(),
+        "no Chromium at {c}: the browser test needs Debian's chromium \
+         (`apt-get install -y chromium`; .ci/run installs it) or CHROMIUM=/path/to/chromium"
+    );
+    c
+}
+
+/// Runs tests/browser/cockpit.mjs (`checks`: live or shot) against `url`.
+fn drive_page(url: &str, shot: &Path, checks: &str) {
+    let chromium = chromium();
+    let out = Command::new("node")
+        .arg("--experimental-websocket")
+        .arg("--no-warnings")
+        .arg(common::root().join("tests/browser/cockpit.mjs"))
+        .args([chromium.as_str(), url, shot.to_str().unwrap(), checks])
+        .output()
+        .expect("node is needed to drive Chromium (apt-get install -y nodejs)");
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "the page failed a check:\n{text}");
+    assert!(shot.exists());
+}
+
+#[test]
+fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
+    let dir = common::scratch("view_browser");
+    let scenario = playground(&dir);
+    let out = dir.join("out");
+    let (_botlab, url) = start_botlab(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--speed",
+        "2",
+        "--view=127.0.0.1:0",
+    ]);
+    drive_page(&url, &dir.join("live.png"), "live");
+}
+
+#[test]
+fn a_finished_run_opens_in_the_view_with_its_time_slider() {
+    let dir = common::scratch("view_dir");
+    let out = dir.join("out");
+    let smoke = common::root().join("scenarios/smoke.ron");
+    let st = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["run", smoke.to_str().unwrap(), "--quiet", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (_view, url) = start_botlab(&["view", out.to_str().unwrap(), "--addr", "127.0.0.1:0"]);
+    let status = http(&url, "GET", "/api/status", "");
+    assert!(status.starts_with("HTTP/1.1 200"), "{status}");
+    assert!(status.contains(r#""source":"recorded""#), "{status}");
+    drive_page(&url, &dir.join("recorded.png"), "shot");
+    // A bad folder is an error that says so, not a panic.
+    let bad = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["view", dir.join("nothing").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("is not a folder"));
+}
+
+/// One HTTP exchange; the whole response.
+fn http(url: &str, method: &str, path: &str, body: &str) -> String {
+    let host = url.trim_start_matches("http://").split('/').next().unwrap();
+    let addr: SocketAddr = host.parse().unwrap();
+    http_to(addr, method, path, body)
+}
+
+fn http_to(addr: SocketAddr, method: &str, path: &str, body: &str) -> String {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: x\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    let mut r = String::new();
+    let _ = s.read_to_string(&mut r);
+    r
+}
+
+fn loopback(addr: SocketAddr) -> SocketAddr {
+    SocketAddr::new([127, 0, 0, 1].into(), addr.port())
+}
+
+#[test]
+fn controls_on_a_non_loopback_bind_need_the_token() {
+    // Bound to every interface (so a token is made), reached over loopback only.
+    let (observer, server) =
+        start_live("0.0.0.0:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
+    let token = server.shared.token.clone().expect("a token off loopback");
+    assert!(server.url().ends_with(&format!("?token={token}")));
+    let addr = loopback(server.addr);
+    let goal = r#"{"x":0.5,"y":0.5}"#;
+    let refused = http_to(addr, "POST", "/api/goal", goal);
+    assert!(refused.starts_with("HTTP/1.1 403"), "{refused}");
+    assert!(refused.contains("token"), "{refused}");
+    let wrong = http_to(addr, "POST", "/api/goal?token=0123", goal);
+    assert!(wrong.starts_with("HTTP/1.1 403"), "{wrong}");
+    let cmd = http_to(addr, "POST", "/api/command", r#"{"type":"cancel"}"#);
+    assert!(cmd.starts_with("HTTP/1.1 403"), "{cmd}");
+    // Viewing needs no token.
+    assert!(http_to(addr, "GET", "/api/status", "").starts_with("HTTP/1.1 200"));
+    // With the token (in the URL or the body) the goal is taken: a run answers it.
+    let scenario = Scenario::load(&common::root().join("scenarios/smoke.ron")).unwrap();
+    let dir = common::scratch("view_token");
+    let run = std::thread::spawn(move || {
+        let mut hooks = Hooks {
+            observers: vec![Box::new(observer)],
+            ..Default::default()
+        };
+        let opts = RunOptions {
+            out_dir: Some(dir),
+            ..Default::default()
+        };
+        run_scenario_with(&scenario, &opts, None, &mut hooks).unwrap()
+    });
+    let ok = http_to(addr, "POST", &format!("/api/goal?token={token}"), goal);
+    assert!(ok.starts_with("HTTP/1.1 200"), "{ok}");
+    assert!(ok.contains("planned"), "{ok}");
+    let body = format!(r#"{{"x":50,"y":0.5,"token":"{token}"}}"#);
+    let off = http_to(addr, "POST", "/api/goal", &body);
+    assert!(
+        off.starts_with("HTTP/1.1 409") && off.contains("off the map"),
+        "{off}"
+    );
+    let status = http_to(addr, "GET", "/api/status", "");
+    // Three without the token, one off the map.
+    assert!(status.contains(r#""refused_requests":4"#), "{status}");
+    run.join().unwrap();
+}
+
+/// Random messages: byte soup, and valid messages mutated (bytes changed, cut,
+/// numbers replaced by awkward ones).
+fn fuzzed_messages(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<String> {
+    const VALID: [&str; 6] = [
+        r#"{"type":"goal","x":1.5,"y":-2}"#,
+        r#"{"type":"drive","linear":1,"angular":-0.5}"#,
+        r#"{"type":"speed","speed":"max"}"#,
+        r#"{"type":"pause","paused":true}"#,
+        r#"{"type":"step"}"#,
+        r#"{"type":"cancel"}"#,
+    ];
+    const AWKWARD: [&str; 8] = [
+        "1e999",
+        "-0",
+        "NaN",
+        "null",
+        "\"\"",
+        "[]",
+        "{}",
+        "99999999999999999999",
+    ];
+    (0..n)
+        .map(|_| {
+            let mut m: Vec<u8> = if rng.random_bool(0.2) {
+                (0..rng.random_range(0..64)).map(|_| rng.random()).collect()
+            } else {
+                VALID[rng.random_range(0..VALID.len())].as_bytes().to_vec()
+            };
+            for _ in 0..rng.random_range(0..4) {
+                if m.is_empty() {
+                    break;
+                }
+                let i = rng.random_range(0..m.len());
+                match rng.random_range(0..4) {
+                    0 => m[i] = rng.random(),
+                    1 => m.truncate(i),
+                    2 => {
+                        let a = AWKWARD[rng.random_range(0..AWKWARD.len())];
+                        m.splice(i..i, a.bytes());
+                    }
+                    _ => {
+                        m.remove(i);
+                    }
+                }
+            }
+            String::from_utf8_lossy(&m).into_owned()
+        })
+        .collect()
+}
+
+#[test]
+fn fuzzed_browser_messages_never_panic_and_are_counted() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(14);
+    // The parser alone, many times.
+    let mut accepted = 0;
+    for m in fuzzed_messages(&mut rng, 20_000) {
+        if parse_request(&m).is_ok() {
+            accepted += 1;
+        }
+    }
+    assert!(accepted > 0 && accepted < 20_000, "{accepted}");
+    // Over a real WebSocket to a live server: each malformed message is counted and
+    // the server keeps answering.
+    let (_observer, server) =
+        start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Replay, None).unwrap();
+    let (mut ws, _) = tungstenite::client::connect(format!("ws://{}/ws", server.addr)).unwrap();
+    let msgs = fuzzed_messages(&mut rng, 300);
+    let malformed = msgs.iter().filter(|m| parse_request(m).is_err()).count();
+    for m in &msgs {
+        ws.send(tungstenite::Message::text(m.clone())).unwrap();
+    }
+    ws.send(tungstenite::Message::binary(vec![0u8, 1, 2]))
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let counted = loop {
+        let s = http_to(server.addr, "GET", "/api/status", "");
+        let v: serde_json::Value =
+            serde_json::from_str(s.split("\r\n\r\n").nth(1).unwrap()).unwrap();
+        let n = v["server"]["malformed_messages"].as_u64().unwrap() as usize;
+        if n >= malformed + 1 || Instant::now() > deadline {
+            break n;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(counted, malformed + 1);
+    // Garbage HTTP too.
+    let r = http_to(server.addr, "BREW", "/coffee", "");
+    assert!(r.starts_with("HTTP/1.1 404"), "{r}");
+    let mut raw = TcpStream::connect(server.addr).unwrap();
+    raw.write_all(b"\x00\x01garbage\r\n\r\n").unwrap();
+    let mut r = String::new();
+    let _ = raw.read_to_string(&mut r);
+    assert!(r.starts_with("HTTP/1.1 400"), "{r}");
+}
+
+/// Reads the WebSocket of a viewer until told to stop; counts the messages.
+fn viewer(
+    addr: SocketAddr,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<usize> {
+    std::thread::spawn(move || {
+        let (mut ws, _) = tungstenite::client::connect(format!("ws://{addr}/ws")).unwrap();
+        if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_ref() {
+            s.set_read_timeout(Some(Duration::from_millis(100)))
+                .unwrap();
+        }
+        let mut n = 0;
+        while !stop.load(std::sync::atomic::Ordering::Acquire) {
+            if ws.read().is_ok() {
+                n += 1;
+            }
+        }
+        n
+    })
+}
+
+fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
+    let scenario = Scenario::load(&common::root().join("scenarios/smoke.ron")).unwrap();
+    let dir = common::scratch(name);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let mut hooks = Hooks::default();
+    let mut readers = Vec::new();
+    if viewers > 0 {
+        let (observer, server) =
+            start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
+        for _ in 0..viewers {
+            readers.push(viewer(server.addr, stop.clone()));
+        }
+        let t0 = Instant::now();
+        while server
+            .shared
+            .viewers
+            .load(std::sync::atomic::Ordering::Acquire)
+            < viewers
+        {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "viewers did not connect"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        hooks.observers.push(Box::new(observer));
+    }
+    let opts = RunOptions {
+        out_dir: Some(dir.clone()),
+        ..Default::default()
+    };
+    let m = run_scenario_with(&scenario, &opts, None, &mut hooks).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    stop.store(true, std::sync::atomic::Ordering::Release);
+    let frames = readers
+        .into_iter()
+        .map(|r| r.join().unwrap())
+        .min()
+        .unwrap_or(0);
+    let per_tick = m.wall_time_s / m.steps as f64;
+    (
+        std::fs::read(dir.join("slam.tum")).unwrap(),
+        per_tick,
+        frames,
+    )
+}
+
+#[test]
+fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
+    let (alone, _, _) = smoke_run("view_det_alone", 0);
+    let (watched, _, frames) = smoke_run("view_det_watched", 1);
+    assert!(frames > 10, "the viewer got {frames} messages");
+    assert!(!alone.is_empty());
+    assert!(alone == watched, "slam.tum differs with a viewer connected");
+}
+
+/// Tick time with three viewers against none (a figure, not an assertion):
+/// `cargo test --release --test view -- --ignored --nocapture tick_time`.
+#[test]
+#[ignore]
+fn tick_time_with_three_viewers_against_none() {
+    let mut rows = Vec::new();
+    for round in 0..3 {
+        let (_, none, _) = smoke_run("view_bench_none", 0);
+        let (_, three, frames) = smoke_run("view_bench_three", 3);
+        rows.push((none, three));
+        println!(
+            "round {round}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers ({frames} messages each), {:+.1} %",
+            none * 1e3,
+            three * 1e3,
+            (three / none - 1.0) * 100.0
+        );
+    }
+    let n: f64 = rows.iter().map(|r| r.0).sum::<f64>() / rows.len() as f64;
+    let t: f64 = rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64;
+    println!(
+        "mean: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %",
+        n * 1e3,
+        t * 1e3,
+        (t / n - 1.0) * 100.0
+    );
+}
