@@ -347,12 +347,35 @@ fn viewer(
     })
 }
 
+/// Times the observer it wraps: the view's own cost in the tick loop.
+struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<(f64, u64)>>);
+
+impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for Timed<T> {
+    fn after_tick(
+        &mut self,
+        app: &mut bevy_app::App,
+        info: &botlab::run::tick_loop::TickInfo,
+    ) -> std::ops::ControlFlow<()> {
+        let t0 = Instant::now();
+        let flow = self.0.after_tick(app, info);
+        let mut g = self.1.lock().unwrap();
+        g.0 += t0.elapsed().as_secs_f64();
+        g.1 += 1;
+        flow
+    }
+}
+
+/// Seconds spent in the view's observer, and the ticks it heard (a global, read by
+/// the benchmark only).
+static OBSERVER_TIME: std::sync::Mutex<(f64, u64)> = std::sync::Mutex::new((0.0, 0));
+
 fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
     let scenario = Scenario::load(&common::root().join("scenarios/smoke.ron")).unwrap();
     let dir = common::scratch(name);
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let mut hooks = Hooks::default();
     let mut readers = Vec::new();
+    let mut timers = Vec::new();
     if viewers > 0 {
         let (observer, server) =
             start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
@@ -372,7 +395,11 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
             );
             std::thread::sleep(Duration::from_millis(10));
         }
-        hooks.observers.push(Box::new(observer));
+        let timer = std::sync::Arc::new(std::sync::Mutex::new((0.0, 0)));
+        hooks
+            .observers
+            .push(Box::new(Timed(observer, timer.clone())));
+        timers.push(timer);
     }
     let opts = RunOptions {
         out_dir: Some(dir.clone()),
@@ -386,6 +413,12 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
         .map(|r| r.join().unwrap())
         .min()
         .unwrap_or(0);
+    for t in timers {
+        let (s, n) = *t.lock().unwrap();
+        let mut g = OBSERVER_TIME.lock().unwrap();
+        g.0 += s;
+        g.1 += n;
+    }
     let per_tick = m.wall_time_s / m.steps as f64;
     (
         std::fs::read(dir.join("slam.tum")).unwrap(),
@@ -427,5 +460,11 @@ fn tick_time_with_three_viewers_against_none() {
         n * 1e3,
         t * 1e3,
         (t / n - 1.0) * 100.0
+    );
+    let (s, ticks) = *OBSERVER_TIME.lock().unwrap();
+    println!(
+        "the view's observer: {:.1} us per tick over {ticks} ticks ({:.1} % of the unwatched tick)",
+        s / ticks as f64 * 1e6,
+        s / ticks as f64 / n * 100.0
     );
 }

@@ -279,6 +279,11 @@ pub struct RobotArgs {
     /// Stop after this many seconds.
     #[arg(long, value_parser = positive_seconds)]
     pub duration: Option<f64>,
+    /// Serve the cockpit on ADDR (default 127.0.0.1:8714), as `run --view` does; goals
+    /// and Drive Mode drive the robot (the board's watchdog still applies).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
+          value_parser = crate::view::parse_view_addr)]
+    pub view: Option<std::net::SocketAddr>,
 }
 
 /// Parses `X,Y`.

@@ -205,7 +205,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
 pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     use crate::hardware::config::HardwareConfig;
     use crate::hardware::ports::Shared;
-    use crate::run::robot::{RobotOptions, RobotTask, run_robot};
+    use crate::run::robot::{RobotOptions, RobotTask, run_robot_with};
     let cfg = HardwareConfig::load(&args.config)?;
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/robot"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -247,7 +247,13 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         max_duration_s: args.duration,
     };
     crate::output::files::clear_outputs(&out)?;
-    let (app, report) = run_robot(&cfg, &opts, shared)?;
+    let mut hooks = crate::run::hooks::Hooks::default();
+    if let Some(addr) = args.view {
+        let (observer, server) = crate::view::start_live(addr, SourceKind::Robot, None)?;
+        eprintln!("view: {}", server.url());
+        hooks.observers.push(Box::new(observer));
+    }
+    let (app, report) = run_robot_with(&cfg, &opts, shared, &mut hooks)?;
     crate::output::files::write_outputs(&app, &out)
         .with_context(|| format!("writing outputs to {}", out.display()))?;
     let facts = RunFacts {

@@ -9,7 +9,6 @@
 //! [`Threads`]'s drop, which sets the stop flag and waits for the threads: the board
 //! thread's last write is a zero velocity, the lidar's a STOP with the motor off.
 
-use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::thread::JoinHandle;
@@ -19,6 +18,7 @@ use anyhow::{Context, Result};
 use bevy_app::App;
 use bevy_ecs::schedule::LogLevel;
 
+use super::hooks::Hooks;
 use super::tick_loop::{Clock, StopWhen, run_loop};
 use crate::app::{StackSetup, build_app};
 use crate::control::plugin::{Mission, MissionStatus};
@@ -97,6 +97,17 @@ pub fn run_robot(
     cfg: &HardwareConfig,
     opts: &RobotOptions,
     shared: Shared,
+) -> Result<(App, RobotReport)> {
+    run_robot_with(cfg, opts, shared, &mut Hooks::default())
+}
+
+/// [`run_robot`] with `hooks`' observers hearing every tick (a view; its requests are
+/// applied between ticks). The robot's clock is the wall's: `hooks.pace` is ignored.
+pub fn run_robot_with(
+    cfg: &HardwareConfig,
+    opts: &RobotOptions,
+    shared: Shared,
+    hooks: &mut Hooks,
 ) -> Result<(App, RobotReport)> {
     let mut stack = cfg.stack.clone();
     if stack.mode == Mode::Mapping {
@@ -181,10 +192,11 @@ pub fn run_robot(
                 t.overruns
             );
         }
-        ControlFlow::Continue(())
+        hooks.after_tick(app, t)
     });
     drop(threads);
     let record = recorder.finish();
+    hooks.finished(&mut app, &report);
     let report = RobotReport {
         ticks: report.ticks,
         overruns: report.overruns,

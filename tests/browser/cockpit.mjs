@@ -1,15 +1,15 @@
 // Drives the cockpit in a real headless Chromium over the DevTools protocol (no npm
 // package: Node's own WebSocket and fetch). Usage:
-//   node --experimental-websocket cockpit.mjs CHROMIUM VIEW_URL SCREENSHOT.png CHECKS
+//   node --experimental-websocket cockpit.mjs CHROMIUM VIEW_URL SCREENSHOT.png CHECKS [WAIT_S]
 // CHECKS: "live" (walls within 5 s, a click sets a goal the robot reaches, a held key
-// drives it) or "shot" (walls within 5 s, then a screenshot only).
+// drives it) or "shot" (walls within 5 s, then a screenshot only, WAIT_S later).
 // Prints one line per check; exits non-zero on the first that fails.
 import { spawn } from "node:child_process";
 import { mkdtempSync, writeFileSync, readFileSync, existsSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
-const [chromium, url, shot, checks = "live"] = process.argv.slice(2);
+const [chromium, url, shot, checks = "live", waitS = "0"] = process.argv.slice(2);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const profile = mkdtempSync(join(tmpdir(), "botlab-chromium-"));
 const browser = spawn(chromium, [
@@ -21,18 +21,23 @@ const browser = spawn(chromium, [
 let browserLog = "";
 browser.stderr.on("data", (d) => { browserLog += d; });
 
+// Chromium may still be writing its profile as it dies: the removal is best effort.
+async function quit(code) {
+  browser.kill("SIGKILL");
+  await new Promise((r) => (browser.exitCode !== null || browser.signalCode !== null ? r() : browser.on("exit", r)));
+  try { rmSync(profile, { recursive: true, force: true }); } catch { /* left in tmp */ }
+  process.exit(code);
+}
 function fail(msg) {
   console.log(`FAIL ${msg}`);
-  browser.kill("SIGKILL");
-  rmSync(profile, { recursive: true, force: true });
-  process.exit(1);
+  return quit(1);
 }
 async function until(what, timeoutMs, fn) {
   const t0 = Date.now();
   for (;;) {
     const v = await fn();
     if (v) return v;
-    if (Date.now() - t0 > timeoutMs) fail(`${what} (waited ${timeoutMs} ms)`);
+    if (Date.now() - t0 > timeoutMs) return await fail(`${what} (waited ${timeoutMs} ms)`);
     await sleep(100);
   }
 }
@@ -59,7 +64,7 @@ function call(method, params = {}) {
 }
 async function evaluate(expr) {
   const r = await call("Runtime.evaluate", { expression: expr, returnByValue: true, awaitPromise: true });
-  if (r.exceptionDetails) fail(`page error in ${expr}: ${r.exceptionDetails.text}`);
+  if (r.exceptionDetails) return await fail(`page error in ${expr}: ${r.exceptionDetails.text}`);
   return r.result.value;
 }
 async function status() {
@@ -116,10 +121,9 @@ if (checks === "live") {
   console.log("ok the drive command expired after the release");
 }
 
+await sleep(parseFloat(waitS) * 1000);
 const png = await call("Page.captureScreenshot", { format: "png" });
 writeFileSync(shot, Buffer.from(png.data, "base64"));
 console.log(`ok screenshot ${shot}`);
 cdp.close();
-browser.kill("SIGKILL");
-rmSync(profile, { recursive: true, force: true });
-process.exit(0);
+await quit(0);
