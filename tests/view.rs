@@ -150,6 +150,12 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
     assert!(status.starts_with("HTTP/1.1 200"), "{status}");
     assert!(status.contains(r#""source":"recorded""#), "{status}");
     drive_page(&url, &dir.join("recorded.png"), "shot");
+    // Download map: the run's map.map as it was written.
+    let map = http(&url, "GET", "/api/map.map", "");
+    let body = map.split("\r\n\r\n").nth(1).unwrap_or("");
+    let written = std::fs::read_to_string(out.join("map.map")).unwrap();
+    assert!(map.starts_with("HTTP/1.1 200"), "{map}");
+    assert_eq!(body, written);
     // A bad folder is an error that says so, not a panic.
     let bad = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["view", dir.join("nothing").to_str().unwrap()])

@@ -71,6 +71,7 @@ pub fn load_recorded(dir: &Path) -> Result<ViewState> {
         goal: None,
         teleop: false,
         collisions: None,
+        links: None,
     });
     let mut state = ViewState {
         recorded: true,

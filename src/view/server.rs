@@ -67,6 +67,8 @@ pub struct Shared {
     /// Frames the observer could not hand over (the hub's queue was full).
     pub observer_drops: AtomicU64,
     joins: Sender<Sender<Utf8Bytes>>,
+    /// Asks the hub for the map in the course's `.map` text (none yet: no map).
+    maps: Sender<Sender<Option<String>>>,
 }
 
 impl Shared {
@@ -136,6 +138,7 @@ pub fn start(
     let listener = TcpListener::bind(addr)?;
     let addr = listener.local_addr()?;
     let (joins_tx, joins) = crossbeam_channel::unbounded();
+    let (maps_tx, maps) = crossbeam_channel::unbounded();
     let shared = Arc::new(Shared {
         token,
         pace,
@@ -153,11 +156,12 @@ pub fn start(
         viewer_drops: AtomicU64::new(0),
         observer_drops: AtomicU64::new(0),
         joins: joins_tx,
+        maps: maps_tx,
     });
     let hub_shared = shared.clone();
     std::thread::Builder::new()
         .name("view-hub".into())
-        .spawn(move || hub(state, frames, joins, &hub_shared))?;
+        .spawn(move || hub(state, frames, joins, maps, &hub_shared))?;
     let accept_shared = shared.clone();
     std::thread::Builder::new()
         .name("view-accept".into())
@@ -178,6 +182,7 @@ fn hub(
     mut state: ViewState,
     mut frames: Receiver<Frame>,
     joins: Receiver<Sender<Utf8Bytes>>,
+    maps: Receiver<Sender<Option<String>>>,
     shared: &Shared,
 ) {
     // Each viewer's queue, and whether it has everything so far.
@@ -218,6 +223,10 @@ fn hub(
                     }
                 });
             }
+            recv(maps) -> m => {
+                let Ok(tx) = m else { return };
+                let _ = tx.try_send(state.map_text());
+            }
             recv(joins) -> j => {
                 let Ok(tx) = j else { return };
                 let in_sync = tx.try_send(state.full_message().into()).is_ok();
@@ -248,6 +257,23 @@ fn serve(mut stream: TcpStream, shared: &Shared) {
         ),
         ("GET", "/ws") => websocket(stream, &req, shared),
         ("GET", "/api/status") => respond_json(&mut stream, 200, &shared.status_json()),
+        ("GET", "/api/map.map") => {
+            let (tx, rx) = bounded(1);
+            let text = shared
+                .maps
+                .send(tx)
+                .ok()
+                .and_then(|()| rx.recv_timeout(Duration::from_secs(10)).ok())
+                .flatten();
+            match text {
+                Some(t) => respond(&mut stream, 200, "text/plain; charset=utf-8", t.as_bytes()),
+                None => respond_json(
+                    &mut stream,
+                    404,
+                    &json!({"ok": false, "reason": "no map yet"}),
+                ),
+            }
+        }
         ("POST", "/api/goal") => api_goal(&mut stream, &req, shared),
         ("POST", "/api/command") => api_command(&mut stream, &req, shared),
         (_, "/" | "/ws" | "/api/status" | "/api/goal" | "/api/command") => respond_json(

@@ -10,7 +10,8 @@ use serde_json::{Map, Value, json};
 
 use super::snapshot::{Frame, MapUpdate, TRACES};
 use super::status::Status;
-use crate::mapping::GridGeometry;
+use crate::mapping::map_file::format_map;
+use crate::mapping::{GridGeometry, OccupancyGrid};
 
 /// Everything a viewer is shown.
 #[derive(Clone, Debug, Default)]
@@ -70,6 +71,17 @@ impl ViewState {
             m.insert("quality".into(), Value::Array(self.quality.clone()));
         }
         Value::Object(m).to_string()
+    }
+
+    /// The map in the course's `.map` text, when there is one (*Download map*).
+    pub fn map_text(&self) -> Option<String> {
+        match &self.picture.map {
+            Some(MapUpdate::Full(g, cells)) => Some(format_map(&OccupancyGrid {
+                geometry: *g,
+                cells: cells.clone(),
+            })),
+            _ => None,
+        }
     }
 
     /// The latest status.

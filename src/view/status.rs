@@ -8,6 +8,7 @@ use crate::control::teleop::Teleop;
 use crate::core::{Mode, PoseEstimate, TickClock};
 use crate::exploration::plugin::Exploration;
 use crate::geometry::Pose2;
+use crate::hardware::plugin::HardwareStatus;
 use crate::localization::plugin::FilterHealth;
 use crate::planning::plugin::{PathPlan, PlanStatus};
 use crate::run::tick_loop::TickInfo;
@@ -96,6 +97,17 @@ pub struct Status {
     pub teleop: bool,
     /// Collisions of the simulated robot (sim only).
     pub collisions: Option<u64>,
+    /// The robot's links: board and lidar ports open (robot only; none: not heard of).
+    pub links: Option<Links>,
+}
+
+/// The robot's link health.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Links {
+    /// The control board's port is open.
+    pub board_up: Option<bool>,
+    /// The lidar's port is open.
+    pub lidar_up: Option<bool>,
 }
 
 /// How a plan stands, in words.
@@ -140,5 +152,9 @@ pub fn read_status(app: &App, source: SourceKind, info: Option<&TickInfo>) -> St
         goal: plan.goal.map(|g| [g.x, g.y]),
         teleop: w.resource::<Teleop>().command.is_some(),
         collisions: sim.map(|s| s.sim.collision_count()),
+        links: w.get_resource::<HardwareStatus>().map(|h| Links {
+            board_up: h.board_up,
+            lidar_up: h.lidar_up,
+        }),
     }
 }
