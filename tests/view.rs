@@ -474,3 +474,32 @@ fn tick_time_with_three_viewers_against_none() {
         s / ticks as f64 / n * 100.0
     );
 }
+
+#[test]
+fn pause_and_speed_requests_change_the_runs_pace_at_once() {
+    use botlab::run::hooks::{Pace, Speed};
+    let pace = std::sync::Arc::new(Pace::new(Speed::Times(1.0)));
+    let (_observer, server) = start_live(
+        "127.0.0.1:0".parse().unwrap(),
+        SourceKind::Sim,
+        Some(pace.clone()),
+    )
+    .unwrap();
+    let post = |body: &str| http_to(server.addr, "POST", "/api/command", body);
+    assert!(post(r#"{"type":"pause","paused":true}"#).starts_with("HTTP/1.1 200"));
+    assert!(pace.is_paused());
+    assert!(post(r#"{"type":"speed","speed":"max"}"#).starts_with("HTTP/1.1 200"));
+    assert_eq!(pace.speed(), Speed::Max);
+    assert!(post(r#"{"type":"speed","speed":10}"#).starts_with("HTTP/1.1 200"));
+    assert_eq!(pace.speed(), Speed::Times(10.0));
+    let status = http_to(server.addr, "GET", "/api/status", "");
+    assert!(
+        status.contains(r#""pace":{"paused":true,"speed":10.0}"#),
+        "{status}"
+    );
+    assert!(post(r#"{"type":"pause","paused":false}"#).starts_with("HTTP/1.1 200"));
+    assert!(!pace.is_paused());
+    // Malformed: refused, the pace untouched.
+    assert!(post(r#"{"type":"speed","speed":-3}"#).starts_with("HTTP/1.1 400"));
+    assert_eq!(pace.speed(), Speed::Times(10.0));
+}
