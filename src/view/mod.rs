@@ -3,19 +3,23 @@
 //! distances, a status panel) and steers it (goals, Drive Mode, pause, step, speed),
 //! plus a small JSON API (`/api/status`, `/api/goal`, `/api/command`).
 //!
-//! `observer` takes a frame after each tick, `server` serves it (HTTP, WebSocket; a
-//! thread per viewer, bounded queues: a slow viewer loses frames, never a tick),
+//! `observer` takes a frame after each tick, `server` serves it (HTTP; `viewer`: a
+//! WebSocket, a thread per viewer; bounded queues: a slow viewer loses frames, never a
+//! tick; `api`: the JSON requests),
 //! `snapshot` and `state` are what a frame holds and its JSON, `commands` validates
 //! what the viewers send, `recorded` loads a finished run for `botlab view DIR`.
 
+mod api;
 pub mod commands;
 pub mod http;
 pub mod observer;
 pub mod recorded;
 pub mod server;
+pub mod shared;
 pub mod snapshot;
 pub mod state;
 pub mod status;
+mod viewer;
 
 use std::hash::{BuildHasher, Hasher};
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};

@@ -10,7 +10,7 @@ use bevy_app::App;
 use crossbeam_channel::{Receiver, Sender};
 
 use super::commands::Request;
-use super::server::{Envelope, Reply, Shared};
+use super::shared::{Envelope, Reply, Shared};
 use super::snapshot::{Baseline, Frame};
 use super::status::{plan_words, read_status};
 use crate::control::Waypoint;
