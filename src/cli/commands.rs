@@ -20,6 +20,7 @@ use crate::replay::synthetic_odometry::SyntheticOdometryConfig;
 use crate::run::replay::{ReplayOptions, replay_with};
 use crate::run::scenario::Scenario;
 use crate::run::sim::{RunOptions, run_scenario_with};
+use crate::view::status::SourceKind;
 
 /// The exit codes of `botlab` (README, Commands).
 pub mod exit {
@@ -117,7 +118,7 @@ pub fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&live)?;
+    let mut hooks = live_hooks(&live, SourceKind::Sim)?;
     let m = run_scenario_with(
         &scenario,
         &RunOptions {
@@ -203,7 +204,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         start: log.start,
     };
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&args.live)?;
+    let mut hooks = live_hooks(&args.live, SourceKind::Replay)?;
     let m = replay_with(&args.log, log, &opts, Some(stop), &mut hooks)?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
@@ -215,9 +216,6 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     use crate::hardware::config::HardwareConfig;
     use crate::hardware::ports::Shared;
     use crate::run::robot::{RobotOptions, RobotTask, run_robot_with};
-    if args.live.speed.is_some() {
-        anyhow::bail!("--speed: the robot runs on the wall clock, in real time");
-    }
     let cfg = HardwareConfig::load(&args.config)?;
     let out = args.out.unwrap_or_else(|| PathBuf::from("out/robot"));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -259,7 +257,7 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         max_duration_s: args.duration,
     };
     crate::output::files::clear_outputs(&out)?;
-    let mut hooks = live_hooks(&args.live)?;
+    let mut hooks = live_hooks(&args.live, SourceKind::Robot)?;
     let (app, report) = run_robot_with(&cfg, &opts, shared, &mut hooks)?;
     crate::output::files::write_outputs(&app, &out)
         .with_context(|| format!("writing outputs to {}", out.display()))?;
@@ -384,4 +382,18 @@ pub fn config(plain: bool) -> Result<ExitCode> {
         print!("{}", crate::config::DEFAULT_STACK_RON);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `botlab view DIR`: a finished run's outputs in the cockpit, served until Ctrl-C.
+pub fn view_dir(dir: &Path, addr: std::net::SocketAddr) -> Result<ExitCode> {
+    let state = crate::view::recorded::load_recorded(dir)?;
+    let server = crate::view::start_recorded(addr, state)?;
+    println!(
+        "view of {}: {} (Ctrl-C to stop)",
+        dir.display(),
+        server.url()
+    );
+    loop {
+        std::thread::park();
+    }
 }

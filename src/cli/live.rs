@@ -1,17 +1,41 @@
-//! The flags that watch and pace a stepped run (`--speed`, `--lcm`), turned into the
-//! run's [`Hooks`]: each watcher is one observer added here.
+//! The flags that watch and pace a stepped run (`--speed`, `--view`, `--lcm`), turned
+//! into the run's [`Hooks`]: each watcher is one observer added here.
+
+use std::sync::Arc;
 
 use anyhow::Result;
 
 use super::args::LiveArgs;
-use crate::run::hooks::{Hooks, Speed};
+use crate::run::hooks::{Hooks, Pace, Speed};
 use crate::run::lcm_live::LcmLive;
+use crate::view::status::SourceKind;
 
-/// The hooks of `run`, `replay` and `robot` for `live`: paced when `--speed` is given (as fast
-/// as possible otherwise), published live with `--lcm`.
-pub fn live_hooks(live: &LiveArgs) -> Result<Hooks> {
-    let speed = live.speed.filter(|s| *s != Speed::Max);
+/// The hooks of `run`, `replay` and `robot` (`source` says which) for `live`: paced when
+/// `--speed` is given (as fast as possible otherwise; real time with `--view`), watched
+/// in a browser with `--view`, published live with `--lcm`.
+pub fn live_hooks(live: &LiveArgs, source: SourceKind) -> Result<Hooks> {
+    let speed = live
+        .speed
+        .or(live.view.map(|_| Speed::Times(1.0)))
+        .filter(|s| *s != Speed::Max);
+    if source == SourceKind::Robot && live.speed.is_some() {
+        anyhow::bail!("--speed: the robot runs on the wall clock, in real time");
+    }
     let mut hooks = Hooks::at_speed(speed);
+    if let Some(addr) = live.view {
+        // The view changes the pace (pause, speed) even of a run started at `max`; the
+        // robot has none (it is real time) and ends when its task does.
+        let pace = (source != SourceKind::Robot).then(|| {
+            hooks
+                .pace
+                .get_or_insert_with(|| Arc::new(Pace::new(Speed::Max)))
+                .clone()
+        });
+        let (observer, server) = crate::view::start_live(addr, source, pace)?;
+        eprintln!("view: {}", server.url());
+        hooks.observers.push(Box::new(observer));
+        hooks.keep_running = source == SourceKind::Sim;
+    }
     if let Some(url) = &live.lcm {
         hooks.observers.push(Box::new(LcmLive::open(url)?));
     }

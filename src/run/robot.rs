@@ -101,9 +101,10 @@ pub fn run_robot(
     run_robot_with(cfg, opts, shared, &mut Hooks::default())
 }
 
-/// [`run_robot`] with `hooks`' observers hearing every tick (their `finished` comes
-/// when the loop has ended and the robot is stopped, before the caller writes the
-/// outputs). The pace is ignored: the robot runs on the wall clock.
+/// [`run_robot`] with `hooks`' observers hearing every tick (a view, whose requests are
+/// applied between ticks; a live LCM publisher). Their `finished` comes when the loop
+/// has ended and the robot is stopped, before the caller writes the outputs. The pace
+/// is ignored: the robot runs on the wall clock.
 pub fn run_robot_with(
     cfg: &HardwareConfig,
     opts: &RobotOptions,
@@ -198,6 +199,7 @@ pub fn run_robot_with(
     drop(threads);
     hooks.finished(&mut app, &report);
     let record = recorder.finish();
+    hooks.finished(&mut app, &report);
     let report = RobotReport {
         ticks: report.ticks,
         overruns: report.overruns,
