@@ -83,6 +83,9 @@ impl StackConfig {
         self.controller
             .validate()
             .map_err(|e| format!("controller.{e}"))?;
+        self.exploration
+            .validate()
+            .map_err(|e| format!("exploration.{e}"))?;
         Ok(())
     }
 }

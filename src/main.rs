@@ -53,6 +53,24 @@ fn main() -> ExitCode {
             radius,
             no_wall_cost,
         }) => commands::plan(&map, from, to, radius, no_wall_cost),
+        Some(Command::ExploreSuite {
+            worlds,
+            seed,
+            jobs,
+            size_m,
+            rooms,
+            out,
+        }) => commands::explore_suite(
+            worlds,
+            seed,
+            jobs,
+            botlab::sim::arena_gen::ArenaConfig {
+                size_m,
+                rooms,
+                ..Default::default()
+            },
+            out,
+        ),
         Some(Command::Config { plain }) => commands::config(plain),
         Some(Command::AstarTest { dir, repeats }) => commands::astar_test(&dir, repeats),
         Some(Command::Replay(args)) => commands::replay_log(args),

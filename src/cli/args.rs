@@ -58,6 +58,29 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Generates arenas (`sim::arena_gen`), runs the Dungeon Explorer on each (the
+    /// embedded scenario with only the world and start changed) and prints one row per
+    /// arena and a summary; exits 3 when a target of issue 12 is missed.
+    ExploreSuite {
+        /// Arenas to run.
+        #[arg(long, default_value_t = 50, value_parser = at_least_one)]
+        worlds: usize,
+        /// Seed of the first arena; arena k has seed SEED + k.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Runs at once (default: the cores available).
+        #[arg(long, value_parser = at_least_one)]
+        jobs: Option<usize>,
+        /// Side of each square arena, m (the stack's map is 10 m).
+        #[arg(long, default_value_t = 8.0, value_parser = positive_metres)]
+        size_m: f64,
+        /// Rooms per arena (fewer when they do not fit).
+        #[arg(long, default_value_t = 6, value_parser = at_least_one)]
+        rooms: usize,
+        /// Output directory: each arena's outputs in DIR/arena_<seed>.
+        #[arg(long, default_value = "out/explore_suite")]
+        out: PathBuf,
+    },
     /// Plans a path on a course .map file and prints it, one `x y` per line (metres),
     /// start first and goal last; exits 2 when there is none, printing why.
     Plan {

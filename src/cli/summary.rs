@@ -115,9 +115,24 @@ pub fn print_metrics(m: &Metrics) {
         (m.exploration_state, m.explored_fraction, m.home_error_m)
     {
         println!(
-            "exploration: {state:?}, explored {:.1} % of the reachable area, home error {home:.4} m",
-            100.0 * explored
+            "exploration: {state:?}, explored {:.1} % of the reachable area, home error {home:.4} m, wrong map cells {:.2} %",
+            100.0 * explored,
+            100.0 * m.wrong_cell_fraction.unwrap_or(0.0)
         );
+        let left = m.frontiers_left.as_deref().unwrap_or_default();
+        for f in left.iter().filter(|f| f.reachable) {
+            println!(
+                "  frontier given up at ({:.2}, {:.2}), {} cells: the planner reaches it, the robot could not clear it",
+                f.centroid.0, f.centroid.1, f.cells
+            );
+        }
+        let out_of_reach = left.iter().filter(|f| !f.reachable).count();
+        if out_of_reach > 0 {
+            println!("  {out_of_reach} frontiers left out of the planner's reach (clearance)");
+        }
+        if !state.is_final() && !m.partial {
+            println!("  the time limit ended the run while {state:?}");
+        }
     }
 }
 

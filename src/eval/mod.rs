@@ -5,6 +5,7 @@
 
 pub mod course_report;
 pub mod course_suite;
+pub mod explore_suite;
 pub mod movingai;
 pub mod particle_bench;
 pub mod relations;

@@ -4,17 +4,27 @@
 //! `Initializing` waits for the first scans to build a map around the start; `Exploring`
 //! picks the reachable frontier with the lowest path cost ([`choose_target`]), plans to
 //! it, and picks again when the robot arrives, the frontier is gone, the periodic
-//! re-check finds a better one, or the plan fails (the goal is then blacklisted);
-//! with no reachable frontier left it turns to `ReturningHome`, plans to the start pose
-//! and stops there: `Completed`, or `Failed` when home cannot be reached.
+//! re-check finds a better one, or the goal failed. A goal fails when its plan finds no
+//! path, when the robot arrives and the frontier is still there, or when it stalls
+//! ([`StallWatch`]: no progress along the path and none of the turn); the failed
+//! approach point is excluded (`blacklist_radius_m` around it) and the frontier tried
+//! from its next-best point. A frontier with `attempts_per_frontier` failed points near
+//! it is given up; a failed point is forgotten, and its frontier tried again, once the
+//! map around it has changed (`retry_new_cells` more cells known within
+//! `retry_radius_m`). With no frontier left to try it turns to `ReturningHome`, plans to
+//! the start pose, stops, lets the estimate settle `home_settle_s`, and drives again
+//! while it is more than `home_tolerance_m` away; at home it ends `Completed` when no
+//! frontier the planner can reach remained, `FrontiersUnreachable` when some did (the
+//! robot could not clear them), or `Failed` when home cannot be reached.
 
 use serde::{Deserialize, Serialize};
 
 use super::frontier::{
-    Frontier, FrontierConfig, FrontierTarget, NoTarget, choose_target, find_frontiers,
+    Frontier, FrontierConfig, FrontierTarget, NoTarget, cheapest, frontier_goals,
 };
+use super::progress::{PathProgress, StallWatch};
 use crate::geometry::Pose2;
-use crate::mapping::OccupancyGrid;
+use crate::mapping::{Cell, OccupancyGrid};
 use crate::planning::astar::{AstarConfig, NoPathReason};
 use crate::planning::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
 
@@ -28,13 +38,30 @@ pub struct ExplorationConfig {
     pub initial_wait_s: f64,
     /// While driving to a frontier, the choice is re-checked this often, s. Default 3.0.
     pub recheck_period_s: f64,
-    /// The run is done when the robot stops within this distance of home, m. Default 0.05.
+    /// The run is done when the robot has stopped within this distance of home by its
+    /// estimate, m. Default 0.02 (the controller's position tolerance).
     pub home_tolerance_m: f64,
-    /// Attempts to plan home before giving up. Default 5.
+    /// Attempts to drive home before giving up. Default 5.
     pub home_attempts: u32,
-    /// A frontier goal the robot has not come 5 cm closer to for this long is dropped
-    /// (blacklisted), s. Default 30.
+    /// Time stopped at home before the estimate is judged, s: the filter weighs a few
+    /// more scans taken at rest. Default 1.0.
+    pub home_settle_s: f64,
+    /// A frontier goal stalls when the robot made no progress along its path and none
+    /// of its turn for this long, s. Default 30.
     pub stall_timeout_s: f64,
+    /// Progress along the path: the distance left fell this much below its lowest, m.
+    /// Default 0.05.
+    pub min_progress_m: f64,
+    /// Progress of a turn: the turn left fell this much below its lowest, rad.
+    /// Default 0.1.
+    pub min_turn_progress_rad: f64,
+    /// Failed approach points near a frontier before it is given up. Default 3.
+    pub attempts_per_frontier: u32,
+    /// A failed approach point is forgotten once the map within `retry_radius_m` of it
+    /// knows this many more cells than when it failed. Default 20 (0.05 m² at 0.05 m).
+    pub retry_new_cells: u32,
+    /// Radius around a failed approach point watched for map changes, m. Default 0.6.
+    pub retry_radius_m: f64,
 }
 
 impl Default for ExplorationConfig {
@@ -43,10 +70,46 @@ impl Default for ExplorationConfig {
             frontier: FrontierConfig::default(),
             initial_wait_s: 1.0,
             recheck_period_s: 3.0,
-            home_tolerance_m: 0.05,
+            home_tolerance_m: 0.02,
             home_attempts: 5,
+            home_settle_s: 1.0,
             stall_timeout_s: 30.0,
+            min_progress_m: 0.05,
+            min_turn_progress_rad: 0.1,
+            attempts_per_frontier: 3,
+            retry_new_cells: 20,
+            retry_radius_m: 0.6,
         }
+    }
+}
+
+impl ExplorationConfig {
+    /// Checks the values; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        crate::core::config_file::require_positive(&[
+            ("frontier.reach_radius_m", self.frontier.reach_radius_m),
+            ("recheck_period_s", self.recheck_period_s),
+            ("home_tolerance_m", self.home_tolerance_m),
+            ("stall_timeout_s", self.stall_timeout_s),
+            ("min_progress_m", self.min_progress_m),
+            ("min_turn_progress_rad", self.min_turn_progress_rad),
+            ("retry_radius_m", self.retry_radius_m),
+        ])?;
+        crate::core::config_file::require_non_negative(&[
+            ("frontier.min_length_m", self.frontier.min_length_m),
+            (
+                "frontier.blacklist_radius_m",
+                self.frontier.blacklist_radius_m,
+            ),
+            ("initial_wait_s", self.initial_wait_s),
+            ("home_settle_s", self.home_settle_s),
+        ])?;
+        if self.attempts_per_frontier == 0 || self.retry_radius_m > 5.0 {
+            return Err(
+                "attempts_per_frontier must be at least 1, retry_radius_m at most 5".into(),
+            );
+        }
+        Ok(())
     }
 }
 
@@ -58,12 +121,25 @@ pub enum ExplorationState {
     Initializing,
     /// Driving to frontiers.
     Exploring,
-    /// No reachable frontier is left: driving home.
+    /// No frontier is left to try: driving home.
     ReturningHome,
-    /// Home, done.
+    /// Home, and no frontier the planner can reach is left: done.
     Completed,
+    /// Home, but frontiers the planner can reach were given up (the robot could not
+    /// clear them); they are listed in [`Explorer::given_up`].
+    FrontiersUnreachable,
     /// Home cannot be reached.
     Failed,
+}
+
+impl ExplorationState {
+    /// True for the states that end a run.
+    pub fn is_final(self) -> bool {
+        matches!(
+            self,
+            Self::Completed | Self::FrontiersUnreachable | Self::Failed
+        )
+    }
 }
 
 /// What the explorer wants done this tick.
@@ -73,6 +149,8 @@ pub enum Decision {
     Continue,
     /// Plan to this goal (position, optional heading).
     GoTo((f64, f64), Option<f64>),
+    /// Stop here for now (settling); the run goes on.
+    Hold,
     /// Stop: the run is over.
     Stop,
 }
@@ -88,6 +166,29 @@ pub struct Progress {
     pub arrived: bool,
     /// Why the last plan found no path, if it did not.
     pub plan_failure: Option<NoPathReason>,
+    /// The robot's place on the plan it follows, when it follows one.
+    pub path: Option<PathProgress>,
+}
+
+/// An approach point that failed: where, and how many cells the map knew around it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FailedGoal {
+    /// The goal, world metres.
+    pub goal: (f64, f64),
+    /// Known cells within `retry_radius_m` of it when it failed.
+    pub known_near: usize,
+}
+
+/// A frontier left when the exploration ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LeftFrontier {
+    /// Mean of its cells' centres, world metres.
+    pub centroid: (f64, f64),
+    /// Its length in cells.
+    pub cells: usize,
+    /// The planner reaches a goal near it (it was given up after failed attempts);
+    /// false: no traversable cell near it is reachable with the clearance.
+    pub reachable: bool,
 }
 
 /// The explorer.
@@ -97,19 +198,44 @@ pub struct Explorer {
     pub state: ExplorationState,
     /// Where the robot started (and returns to).
     pub home: Pose2,
-    /// Goals found unreachable.
-    pub blacklist: Vec<(f64, f64)>,
+    /// Approach points that failed (forgotten when the map near them changes).
+    pub failed: Vec<FailedGoal>,
     /// The frontier target being driven to.
     pub target: Option<FrontierTarget>,
     /// The frontiers found at the last check (for the picture).
     pub frontiers: Vec<Frontier>,
+    /// The frontiers left when exploring ended (reachable ones given up, and those out
+    /// of the planner's reach).
+    pub given_up: Vec<LeftFrontier>,
     /// Frontier targets chosen so far.
     pub targets_chosen: u32,
+    /// The state to end in once home.
+    outcome: Option<ExplorationState>,
     last_check_s: f64,
     home_attempts: u32,
-    /// Closest the robot came to the target, and when.
-    closest_m: f64,
-    approached_s: f64,
+    /// When the robot stopped at home (settling), s.
+    settled_from_s: Option<f64>,
+    watch: StallWatch,
+}
+
+/// Known cells of `map` within `radius_m` of `p`.
+fn known_near(map: &OccupancyGrid, p: (f64, f64), radius_m: f64) -> usize {
+    let g = &map.geometry;
+    let k = (radius_m / g.meters_per_cell).ceil() as i32;
+    let c = g.cell_of(p.0, p.1);
+    let mut n = 0;
+    for dy in -k..=k {
+        for dx in -k..=k {
+            if f64::from(dx * dx + dy * dy).sqrt() * g.meters_per_cell <= radius_m
+                && map
+                    .get(Cell::new(c.x + dx, c.y + dy))
+                    .is_some_and(|v| v != 0)
+            {
+                n += 1;
+            }
+        }
+    }
+    n
 }
 
 impl Explorer {
@@ -139,7 +265,7 @@ impl Explorer {
                 Decision::Continue
             }
             ExplorationState::Exploring => {
-                // Only the goal's own failures blacklist it; a blocked start is the
+                // Only the goal's own failures count against it; a blocked start is the
                 // robot's problem and is retried from the nearest clear cell.
                 let goal_failed = matches!(
                     progress.plan_failure,
@@ -149,22 +275,23 @@ impl Explorer {
                             | NoPathReason::Unreachable
                     )
                 );
-                if goal_failed && let Some(t) = self.target.take() {
-                    self.blacklist.push(t.goal);
-                }
-                // A goal reached has shown all it can: a frontier still there is one the
-                // robot cannot clear from it (shadowed, or beyond the beams), so it is
-                // never chosen again. Likewise a goal not approached for a while.
-                if let Some(t) = self.target {
-                    let d = progress.pose.distance(&Pose2::new(t.goal.0, t.goal.1, 0.0));
-                    if d < self.closest_m - 0.05 {
-                        (self.closest_m, self.approached_s) = (d, progress.time_s);
-                    }
-                    let stalled = progress.time_s - self.approached_s > cfg.stall_timeout_s;
-                    if progress.arrived || stalled {
-                        self.blacklist.push(t.goal);
-                        self.target = None;
-                    }
+                // A goal reached has shown all it can: a frontier still there is to be
+                // cleared from another point. Likewise a goal the robot stalled on.
+                let stalled = self.target.is_some()
+                    && self.watch.stalled(
+                        progress.time_s,
+                        progress.path,
+                        cfg.min_progress_m,
+                        cfg.min_turn_progress_rad,
+                        cfg.stall_timeout_s,
+                    );
+                if (goal_failed || progress.arrived || stalled)
+                    && let Some(t) = self.target.take()
+                {
+                    self.failed.push(FailedGoal {
+                        goal: t.goal,
+                        known_near: known_near(map, t.goal, cfg.retry_radius_m),
+                    });
                 }
                 let due = progress.time_s - self.last_check_s >= cfg.recheck_period_s;
                 if progress.arrived
@@ -176,27 +303,52 @@ impl Explorer {
                 }
                 Decision::Continue
             }
-            ExplorationState::ReturningHome => {
-                let at_home = progress.pose.distance(&self.home) <= cfg.home_tolerance_m;
-                if progress.arrived && at_home {
-                    self.state = ExplorationState::Completed;
-                    return Decision::Stop;
-                }
-                if progress.arrived || progress.plan_failure.is_some() {
-                    if self.home_attempts >= cfg.home_attempts {
-                        self.state = ExplorationState::Failed;
-                        return Decision::Stop;
-                    }
-                    self.home_attempts += 1;
-                    return Decision::GoTo((self.home.x, self.home.y), Some(self.home.theta));
-                }
-                Decision::Continue
-            }
-            ExplorationState::Completed | ExplorationState::Failed => Decision::Stop,
+            ExplorationState::ReturningHome => self.return_home(progress, cfg),
+            ExplorationState::Completed
+            | ExplorationState::FrontiersUnreachable
+            | ExplorationState::Failed => Decision::Stop,
         }
     }
 
-    /// Picks the next frontier, or turns home when none is reachable.
+    /// Drives home, settles, and drives again until within the tolerance.
+    fn return_home(&mut self, progress: &Progress, cfg: &ExplorationConfig) -> Decision {
+        let go_home = Decision::GoTo((self.home.x, self.home.y), Some(self.home.theta));
+        // A blocked start is the robot's problem (a wall just mapped beside it), not
+        // home's: the planner starts from the nearest clear cell, so plan again without
+        // spending an attempt.
+        if progress.plan_failure == Some(NoPathReason::StartBlocked) {
+            return go_home;
+        }
+        if progress.plan_failure.is_some() || (progress.arrived && self.settled_from_s.is_none()) {
+            if progress.arrived {
+                self.settled_from_s = Some(progress.time_s);
+                return Decision::Hold;
+            }
+            return self.home_again(go_home, cfg);
+        }
+        if let Some(since) = self.settled_from_s
+            && progress.time_s - since >= cfg.home_settle_s
+        {
+            self.settled_from_s = None;
+            if progress.pose.distance(&self.home) <= cfg.home_tolerance_m {
+                self.state = self.outcome.unwrap_or(ExplorationState::Completed);
+                return Decision::Stop;
+            }
+            return self.home_again(go_home, cfg);
+        }
+        Decision::Continue
+    }
+
+    fn home_again(&mut self, go_home: Decision, cfg: &ExplorationConfig) -> Decision {
+        if self.home_attempts >= cfg.home_attempts {
+            self.state = ExplorationState::Failed;
+            return Decision::Stop;
+        }
+        self.home_attempts += 1;
+        go_home
+    }
+
+    /// Picks the next frontier, or turns home when none is left to try.
     fn choose(
         &mut self,
         map: &OccupancyGrid,
@@ -206,44 +358,81 @@ impl Explorer {
         cfg: &ExplorationConfig,
     ) -> Decision {
         self.last_check_s = progress.time_s;
-        self.frontiers = find_frontiers(map, cfg.frontier.min_length_m);
+        self.frontiers = super::frontier::find_frontiers(map, cfg.frontier.min_length_m);
+        // Failed points whose surroundings changed are worth another look.
+        self.failed.retain(|f| {
+            known_near(map, f.goal, cfg.retry_radius_m)
+                < f.known_near + cfg.retry_new_cells as usize
+        });
         let mut robot = (progress.pose.x, progress.pose.y);
         if let Some(c) = distances.nearest_traversable(robot, astar.robot_radius_m, START_SEARCH_M)
         {
             robot = distances.geometry().center_of(c);
         }
-        match choose_target(
+        let points: Vec<(f64, f64)> = self.failed.iter().map(|f| f.goal).collect();
+        let goals = match frontier_goals(
             distances,
             &self.frontiers,
             robot,
             astar,
             &cfg.frontier,
-            &self.blacklist,
+            &points,
         ) {
-            Ok(t) => {
-                // Keep driving when the choice did not change (no replan, no stop-and-turn).
-                let same = self.target.is_some_and(|old| old.goal == t.goal)
-                    && !progress.arrived
-                    && progress.plan_failure.is_none();
-                self.target = Some(t);
-                if same {
-                    Decision::Continue
-                } else {
-                    self.targets_chosen += 1;
-                    (self.closest_m, self.approached_s) = (f64::INFINITY, progress.time_s);
-                    Decision::GoTo(t.goal, None)
-                }
-            }
-            Err(NoTarget::NoFrontiers | NoTarget::NoneReachable) => {
-                self.target = None;
-                self.state = ExplorationState::ReturningHome;
-                self.home_attempts = 1;
-                Decision::GoTo((self.home.x, self.home.y), Some(self.home.theta))
-            }
+            Ok(g) => g,
             // The robot's own cell looks blocked (a wall just mapped beside it): try
             // again next tick, when the estimate or the map has moved on.
-            Err(NoTarget::RobotOffGrid | NoTarget::RobotNotTraversable) => Decision::Continue,
+            Err(NoTarget::RobotOffGrid | NoTarget::RobotNotTraversable) => {
+                return Decision::Continue;
+            }
+            Err(NoTarget::NoFrontiers | NoTarget::NoneReachable) => Vec::new(),
+        };
+        let near = cfg.frontier.reach_radius_m + cfg.frontier.blacklist_radius_m;
+        let g = *distances.geometry();
+        let given_up = |f: &Frontier| {
+            let tries = (points.iter())
+                .filter(|p| {
+                    f.cells.iter().any(|&c| {
+                        let q = g.center_of(c);
+                        (q.0 - p.0).hypot(q.1 - p.1) <= near
+                    })
+                })
+                .count();
+            tries >= cfg.attempts_per_frontier as usize
+        };
+        let frontiers = &self.frontiers;
+        if let Some(t) = cheapest(&g, &goals, |fi| given_up(&frontiers[fi])) {
+            // Keep driving when the choice did not change (no replan, no stop-and-turn).
+            let same = self.target.is_some_and(|old| old.goal == t.goal)
+                && !progress.arrived
+                && progress.plan_failure.is_none();
+            self.target = Some(t);
+            if same {
+                return Decision::Continue;
+            }
+            self.targets_chosen += 1;
+            self.watch = StallWatch::new(progress.time_s);
+            return Decision::GoTo(t.goal, None);
         }
+        // Nothing left to try: which frontiers remain, and could the planner reach them?
+        let reachable =
+            frontier_goals(distances, &self.frontiers, robot, astar, &cfg.frontier, &[])
+                .unwrap_or_else(|_| vec![None; self.frontiers.len()]);
+        self.given_up = (self.frontiers.iter().zip(&reachable))
+            .map(|(f, r)| LeftFrontier {
+                centroid: f.centroid,
+                cells: f.cells.len(),
+                reachable: r.is_some(),
+            })
+            .collect();
+        self.outcome = Some(if self.given_up.iter().any(|f| f.reachable) {
+            ExplorationState::FrontiersUnreachable
+        } else {
+            ExplorationState::Completed
+        });
+        self.target = None;
+        self.state = ExplorationState::ReturningHome;
+        self.home_attempts = 1;
+        Decision::GoTo((self.home.x, self.home.y), Some(self.home.theta))
     }
 }
 
@@ -259,17 +448,22 @@ mod tests {
         grid_from_rows(&rows, (0.0, 0.0))
     }
 
-    fn progress(t: f64, arrived: bool, failed: bool) -> Progress {
+    fn at(t: f64, x: f64, arrived: bool, failed: bool) -> Progress {
         Progress {
             time_s: t,
-            pose: Pose2::new(0.3, 0.5, 0.0),
+            pose: Pose2::new(x, 0.5, 0.0),
             arrived,
             plan_failure: failed.then_some(NoPathReason::Unreachable),
+            path: None,
         }
     }
 
+    fn progress(t: f64, arrived: bool, failed: bool) -> Progress {
+        at(t, 0.3, arrived, failed)
+    }
+
     #[test]
-    fn explores_a_frontier_then_goes_home_then_completes() {
+    fn explores_a_frontier_then_goes_home_settles_then_completes() {
         let mut map = half_known_room();
         let d = ObstacleDistanceGrid::new(&map);
         let (astar, cfg) = (AstarConfig::default(), ExplorationConfig::default());
@@ -296,15 +490,101 @@ mod tests {
         let decision = e.step(&map, &d, &progress(5.0, true, false), &astar, &cfg);
         assert_eq!(decision, Decision::GoTo((0.3, 0.5), Some(0.0)));
         assert_eq!(e.state, ExplorationState::ReturningHome);
+        // Arrived 0.03 m off by the estimate: it stops, settles, and drives again.
         assert_eq!(
-            e.step(&map, &d, &progress(9.0, true, false), &astar, &cfg),
+            e.step(&map, &d, &at(9.0, 0.33, true, false), &astar, &cfg),
+            Decision::Hold
+        );
+        assert_eq!(
+            e.step(&map, &d, &at(9.5, 0.33, false, false), &astar, &cfg),
+            Decision::Continue
+        );
+        assert_eq!(
+            e.step(&map, &d, &at(10.0, 0.33, false, false), &astar, &cfg),
+            Decision::GoTo((0.3, 0.5), Some(0.0))
+        );
+        // Then 0.01 m off: done after the settling time.
+        assert_eq!(
+            e.step(&map, &d, &at(12.0, 0.31, true, false), &astar, &cfg),
+            Decision::Hold
+        );
+        assert_eq!(
+            e.step(&map, &d, &at(13.0, 0.31, false, false), &astar, &cfg),
             Decision::Stop
         );
         assert_eq!(e.state, ExplorationState::Completed);
+        assert!(e.given_up.is_empty());
     }
 
     #[test]
-    fn failed_plans_blacklist_and_unreachable_home_fails() {
+    fn a_reachable_frontier_that_keeps_failing_never_ends_completed() {
+        let map = half_known_room();
+        let d = ObstacleDistanceGrid::new(&map);
+        let (astar, cfg) = (AstarConfig::default(), ExplorationConfig::default());
+        let mut e = Explorer::new(Pose2::new(0.3, 0.5, 0.0));
+        e.step(&map, &d, &progress(1.0, false, false), &astar, &cfg);
+        // Each arrival leaves the frontier as it was: its approach points fail one at
+        // a time, each new goal at least the exclusion radius from the failed ones.
+        let mut goals = vec![e.target.unwrap().goal];
+        for k in 0..cfg.attempts_per_frontier {
+            let d2 = e.step(
+                &map,
+                &d,
+                &progress(2.0 + f64::from(k), true, false),
+                &astar,
+                &cfg,
+            );
+            if k + 1 < cfg.attempts_per_frontier {
+                let Decision::GoTo(g, None) = d2 else {
+                    panic!("{d2:?}")
+                };
+                assert!(
+                    goals
+                        .iter()
+                        .all(|o| (o.0 - g.0).hypot(o.1 - g.1) > cfg.frontier.blacklist_radius_m)
+                );
+                goals.push(g);
+            } else {
+                assert_eq!(d2, Decision::GoTo((0.3, 0.5), Some(0.0)));
+            }
+        }
+        assert_eq!(e.failed.len(), cfg.attempts_per_frontier as usize);
+        assert_eq!(e.state, ExplorationState::ReturningHome);
+        assert!(e.step(&map, &d, &progress(9.0, true, false), &astar, &cfg) == Decision::Hold);
+        assert_eq!(
+            e.step(&map, &d, &progress(11.0, false, false), &astar, &cfg),
+            Decision::Stop
+        );
+        assert_eq!(e.state, ExplorationState::FrontiersUnreachable);
+        assert_eq!(e.given_up.len(), 1);
+        assert!(e.given_up[0].reachable);
+    }
+
+    #[test]
+    fn a_given_up_point_is_retried_when_the_map_near_it_changes() {
+        let mut map = half_known_room();
+        let d = ObstacleDistanceGrid::new(&map);
+        let (astar, cfg) = (AstarConfig::default(), ExplorationConfig::default());
+        let mut e = Explorer::new(Pose2::new(0.3, 0.5, 0.0));
+        e.step(&map, &d, &progress(1.0, false, false), &astar, &cfg);
+        e.step(&map, &d, &progress(2.0, true, false), &astar, &cfg);
+        assert_eq!(e.failed.len(), 1);
+        let failed = e.failed[0].goal;
+        // A strip of unknown cells beside the failed point becomes known (free).
+        let g = map.geometry;
+        let c = g.cell_of(failed.0, failed.1);
+        for y in 1..19 {
+            for dx in 3..6 {
+                map.set(Cell::new(c.x + dx, y), -100);
+            }
+        }
+        let d = ObstacleDistanceGrid::new(&map);
+        e.step(&map, &d, &progress(6.0, false, false), &astar, &cfg);
+        assert!(e.failed.iter().all(|f| f.goal != failed), "{:?}", e.failed);
+    }
+
+    #[test]
+    fn unreachable_home_fails() {
         let map = half_known_room();
         let d = ObstacleDistanceGrid::new(&map);
         let (astar, cfg) = (AstarConfig::default(), ExplorationConfig::default());
@@ -312,13 +592,10 @@ mod tests {
         e.step(&map, &d, &progress(1.0, false, false), &astar, &cfg);
         let first = e.target.unwrap().goal;
         e.step(&map, &d, &progress(1.1, false, true), &astar, &cfg);
-        assert_eq!(e.blacklist, vec![first]);
+        assert_eq!(e.failed[0].goal, first);
         // Far from home and every plan home fails: Failed after the allowed attempts.
         e.state = ExplorationState::ReturningHome;
-        let away = Progress {
-            pose: Pose2::new(0.8, 0.5, 0.0),
-            ..progress(2.0, false, true)
-        };
+        let away = at(2.0, 0.8, false, true);
         for _ in 0..cfg.home_attempts {
             assert!(matches!(
                 e.step(&map, &d, &away, &astar, &cfg),

@@ -16,7 +16,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::mapping::{Cell, OccupancyGrid};
+use crate::mapping::{Cell, GridGeometry, OccupancyGrid};
 use crate::planning::astar::{AstarConfig, AstarPlanner};
 use crate::planning::obstacle_distance::ObstacleDistanceGrid;
 use crate::planning::passability::STRAIGHT;
@@ -32,7 +32,10 @@ pub struct FrontierConfig {
     /// exceed the robot radius, since traversable cells keep that far from unknown ones.
     /// Default 0.3 m.
     pub reach_radius_m: f64,
-    /// Goals within this distance of a blacklisted point are skipped. Default 0.3 m.
+    /// Goals within this distance of a blacklisted point (an approach point that
+    /// failed) are skipped, so the next attempt at a frontier comes from elsewhere.
+    /// Default 0.1 m: narrower than any corridor, so one failure never rules out a
+    /// whole corridor's approach points (0.3 m did, in a 0.55 m corridor).
     pub blacklist_radius_m: f64,
 }
 
@@ -41,7 +44,7 @@ impl Default for FrontierConfig {
         Self {
             min_length_m: 0.35,
             reach_radius_m: 0.3,
-            blacklist_radius_m: 0.3,
+            blacklist_radius_m: 0.1,
         }
     }
 }
@@ -149,26 +152,25 @@ pub enum NoTarget {
     NoneReachable,
 }
 
-/// Chooses the frontier and goal to drive to (see the file header). Pure: the planner
-/// is created here; the blacklist is the caller's.
+/// Each frontier's goal (see the file header): `(path cost in search units, cell
+/// index)`, or `None` when no reached cell within `reach_radius_m` of it is farther
+/// than `blacklist_radius_m` from every point of `blacklist`. One search from `robot`
+/// serves every frontier.
 ///
 /// # Errors
-/// [`NoTarget`] with the reason.
-pub fn choose_target(
+/// [`NoTarget::RobotOffGrid`], [`NoTarget::RobotNotTraversable`].
+pub fn frontier_goals(
     distances: &ObstacleDistanceGrid,
     frontiers: &[Frontier],
     robot: (f64, f64),
     astar: &AstarConfig,
     cfg: &FrontierConfig,
     blacklist: &[(f64, f64)],
-) -> Result<FrontierTarget, NoTarget> {
+) -> Result<Vec<Option<(u64, usize)>>, NoTarget> {
     let g = *distances.geometry();
     let robot_cell = g.cell_of(robot.0, robot.1);
     if !(robot.0.is_finite() && robot.1.is_finite() && g.contains(robot_cell)) {
         return Err(NoTarget::RobotOffGrid);
-    }
-    if frontiers.is_empty() {
-        return Err(NoTarget::NoFrontiers);
     }
     let mut planner = AstarPlanner::new();
     if !planner.explore_from(distances, robot, astar) {
@@ -181,9 +183,7 @@ pub fn choose_target(
             .iter()
             .any(|b| (b.0 - p.0).hypot(b.1 - p.1) <= cfg.blacklist_radius_m)
     };
-    // Best over all frontiers: (cost, frontier index, cell index).
-    let mut best: Option<(u64, usize, usize)> = None;
-    for (fi, f) in frontiers.iter().enumerate() {
+    let goal_of = |f: &Frontier| {
         // This frontier's goal: (squared distance to the centroid, cost, cell index).
         let mut goal: Option<(f64, u64, usize)> = None;
         for &fc in &f.cells {
@@ -215,20 +215,50 @@ pub fn choose_target(
                 }
             }
         }
-        if let Some((_, cost, i)) = goal
-            && best.is_none_or(|b| (cost, fi) < (b.0, b.1))
-        {
-            best = Some((cost, fi, i));
-        }
-    }
-    let (cost, frontier, i) = best.ok_or(NoTarget::NoneReachable)?;
+        goal.map(|(_, cost, i)| (cost, i))
+    };
+    Ok(frontiers.iter().map(goal_of).collect())
+}
+
+/// The cheapest of `goals` (from [`frontier_goals`] on `g`'s grid) whose frontier is
+/// not `skipped` (ties: lower frontier index).
+pub fn cheapest(
+    g: &GridGeometry,
+    goals: &[Option<(u64, usize)>],
+    skipped: impl Fn(usize) -> bool,
+) -> Option<FrontierTarget> {
+    let (cost, frontier, i) = (goals.iter().enumerate())
+        .filter(|&(fi, _)| !skipped(fi))
+        .filter_map(|(fi, goal)| goal.map(|(cost, i)| (cost, fi, i)))
+        .min_by_key(|&(cost, fi, _)| (cost, fi))?;
     let goal_cell = g.cell_at(i);
-    Ok(FrontierTarget {
+    Some(FrontierTarget {
         frontier,
         goal_cell,
         goal: g.center_of(goal_cell),
-        path_cost_m: cost as f64 / STRAIGHT as f64 * res,
+        path_cost_m: cost as f64 / STRAIGHT as f64 * g.meters_per_cell,
     })
+}
+
+/// Chooses the frontier and goal to drive to (see the file header): the
+/// [`cheapest`] of [`frontier_goals`]. Pure: the planner is created here; the
+/// blacklist is the caller's.
+///
+/// # Errors
+/// [`NoTarget`] with the reason.
+pub fn choose_target(
+    distances: &ObstacleDistanceGrid,
+    frontiers: &[Frontier],
+    robot: (f64, f64),
+    astar: &AstarConfig,
+    cfg: &FrontierConfig,
+    blacklist: &[(f64, f64)],
+) -> Result<FrontierTarget, NoTarget> {
+    let goals = frontier_goals(distances, frontiers, robot, astar, cfg, blacklist)?;
+    if frontiers.is_empty() {
+        return Err(NoTarget::NoFrontiers);
+    }
+    cheapest(distances.geometry(), &goals, |_| false).ok_or(NoTarget::NoneReachable)
 }
 
 #[cfg(test)]

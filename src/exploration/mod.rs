@@ -4,5 +4,6 @@
 pub mod explorer;
 pub mod frontier;
 pub mod plugin;
+pub mod progress;
 
 pub use explorer::{ExplorationConfig, ExplorationState, Explorer};

@@ -6,8 +6,10 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::explorer::{Decision, ExplorationConfig, ExplorationState, Explorer, Progress};
+use super::progress::path_progress;
 use crate::control::Waypoint;
 use crate::control::plugin::{Mission, MissionStatus};
+use crate::control::rtr::RtrPhase;
 use crate::core::schedule::{RobotSystems, Tick};
 use crate::core::{PoseEstimate, TickClock};
 use crate::mapping::plugin::OccupancyMap;
@@ -46,9 +48,22 @@ fn select_frontier(
         return;
     };
     plan.distances_wanted = true;
+    let following = plan.status == PlanStatus::Planned && mission.status == MissionStatus::Running;
+    let path = following
+        .then(|| {
+            path_progress(
+                plan.plans,
+                &estimate.pose_now,
+                &mission.waypoints,
+                mission.index,
+                mission.controller.phase == RtrPhase::RotateToHeading,
+            )
+        })
+        .flatten();
     let progress = Progress {
         time_s: clock.time_s,
         pose: estimate.pose_now,
+        path,
         arrived: plan.status == PlanStatus::Planned && mission.status == MissionStatus::Completed,
         plan_failure: match plan.status {
             PlanStatus::Failed(r) => Some(r),
@@ -59,7 +74,7 @@ fn select_frontier(
     match decision {
         Decision::Continue => {}
         Decision::GoTo((x, y), theta) => plan.set_goal(Waypoint { x, y, theta }),
-        Decision::Stop => {
+        Decision::Stop | Decision::Hold => {
             plan.clear();
             mission.replace(Vec::new());
         }

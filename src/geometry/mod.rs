@@ -27,6 +27,19 @@ pub fn wrap_angle(a: f64) -> f64 {
     r
 }
 
+/// Distance from point `p` to the segment `a`-`b`: to `a + t (b - a)` with `t` the
+/// projection of `p`, clamped to [0, 1].
+pub fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a.0 + t * dx - p.0).hypot(a.1 + t * dy - p.1)
+}
+
 /// A robot pose in the plane: position in metres and heading in radians.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

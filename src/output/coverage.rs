@@ -89,6 +89,41 @@ pub fn occupied_agreement(a: &OccupancyGrid, b: &OccupancyGrid) -> f64 {
     }
 }
 
+/// The share of `map`'s known cells over `world` (free: log odds < 0, occupied: > 0)
+/// that are wrong by more than one cell: an occupied cell with no true wall within one
+/// cell (8-neighbourhood, looked up by world position), or a free cell with no true free
+/// cell within one cell. One cell of slack, since a wall's face lands on either of the
+/// two cells it passes between. 0 when the map knows no cell over the world.
+pub fn wrong_cell_fraction(world: &OccupancyGrid, map: &OccupancyGrid) -> f64 {
+    let (gw, gm) = (world.geometry, map.geometry);
+    let (mut known, mut wrong) = (0usize, 0usize);
+    for (i, &v) in map.cells.iter().enumerate().filter(|(_, v)| **v != 0) {
+        let (x, y) = gm.center_of(gm.cell_at(i));
+        let c = gw.cell_of(x, y);
+        if !gw.contains(c) {
+            continue;
+        }
+        known += 1;
+        let wall = v > 0;
+        // Cells off the world are free, as the simulator sees them.
+        let agrees = (-1..=1).any(|dy| {
+            (-1..=1).any(|dx| {
+                world
+                    .get(Cell::new(c.x + dx, c.y + dy))
+                    .map_or(!wall, |t| (t > 0) == wall)
+            })
+        });
+        if !agrees {
+            wrong += 1;
+        }
+    }
+    if known == 0 {
+        0.0
+    } else {
+        wrong as f64 / known as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,6 +145,29 @@ mod tests {
         assert!((occupied_agreement(&a, &b) - 0.5).abs() < 1e-12);
         assert!((occupied_agreement(&b, &a) - 1.0).abs() < 1e-12);
         assert_eq!(occupied_agreement(&OccupancyGrid::new(g), &b), 0.0);
+    }
+
+    #[test]
+    fn wrong_cells_allow_one_cell_of_slack() {
+        let g = GridGeometry {
+            origin_x: 0.0,
+            origin_y: 0.0,
+            width: 8,
+            height: 3,
+            meters_per_cell: 0.1,
+        };
+        // True wall: column 4.
+        let mut world = OccupancyGrid::new(g);
+        for y in 0..3 {
+            world.set(Cell::new(4, y), 100);
+        }
+        let mut map = OccupancyGrid::new(g);
+        assert_eq!(wrong_cell_fraction(&world, &map), 0.0);
+        map.set(Cell::new(5, 1), 50); // one cell off the wall: right
+        map.set(Cell::new(4, 1), -50); // free on a one-cell wall: free lies beside it
+        map.set(Cell::new(1, 1), -50); // free: right
+        map.set(Cell::new(1, 0), 50); // a wall three cells from the true one: wrong
+        assert!((wrong_cell_fraction(&world, &map) - 0.25).abs() < 1e-12);
     }
 
     #[test]

@@ -10,8 +10,8 @@ use bevy_app::App;
 use super::localization_csv::write_localization_csv;
 use super::record::RunRecord;
 use super::render::{
-    FRONTIER_COLOR, LOST_POSE_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR, PATH_COLOR,
-    SLAM_POSE_COLOR, TRUE_POSE_COLOR,
+    FRONTIER_COLOR, GIVEN_UP_COLOR, LOST_POSE_COLOR, MapImage, ODOMETRY_COLOR, PARTICLE_COLOR,
+    PATH_COLOR, SLAM_POSE_COLOR, TRUE_POSE_COLOR,
 };
 use super::report::resample_track;
 use super::tum::write_tum;
@@ -117,6 +117,12 @@ pub fn write_outputs(app: &App, dir: &Path) -> Result<()> {
             .flat_map(|f| f.cells.iter().copied())
             .collect();
         img.draw_cells(&cells, FRONTIER_COLOR);
+        // Given up although reachable: the reason the run did not end `Completed`.
+        let given_up: Vec<(f64, f64)> = (e.given_up.iter())
+            .filter(|f| f.reachable)
+            .map(|f| f.centroid)
+            .collect();
+        img.draw_points(&given_up, GIVEN_UP_COLOR, 3);
     }
     let path: Vec<Pose2> = w
         .resource::<PathPlan>()

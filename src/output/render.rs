@@ -44,6 +44,8 @@ pub const PARTICLE_COLOR: [u8; 3] = [0, 90, 255];
 pub const LOST_POSE_COLOR: [u8; 3] = [230, 0, 200];
 /// Frontier cells: cyan.
 pub const FRONTIER_COLOR: [u8; 3] = [0, 200, 210];
+/// Frontiers the explorer gave up although the planner reaches them (red).
+pub const GIVEN_UP_COLOR: [u8; 3] = [230, 30, 30];
 
 /// Heading tick length of [`MapImage::draw_pose`], in cells.
 const POSE_TICK_CELLS: f64 = 4.0;

@@ -11,13 +11,14 @@ use std::path::Path;
 use bevy_app::App;
 use serde::Serialize;
 
-use super::coverage::{explored_fraction, reachable_area};
+use super::coverage::{explored_fraction, reachable_area, wrong_cell_fraction};
 use super::localization_csv::{LocalizationMetrics, summarize};
 use super::metrics::error_stats;
 use super::record::RunRecord;
 use crate::control::plugin::{Mission, MissionStatus};
 use crate::core::{Mode, PreparedScan};
 use crate::exploration::ExplorationState;
+use crate::exploration::explorer::LeftFrontier;
 use crate::exploration::plugin::Exploration;
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, ParticleSet};
@@ -296,10 +297,18 @@ pub struct Metrics {
     /// Exploration only: the share of the true world's reachable free area the map
     /// knows to be free (simulator only).
     pub explored_fraction: Option<f64>,
+    /// Exploration only: the share of the map's known cells that are wrong against the
+    /// true world by more than a cell (`coverage::wrong_cell_fraction`; simulator only).
+    pub wrong_cell_fraction: Option<f64>,
     /// Exploration only: distance from the true final position to the start, m.
     pub home_error_m: Option<f64>,
     /// Exploration only: the explorer's final state.
     pub exploration_state: Option<ExplorationState>,
+    /// Exploration only: the frontiers left when exploring ended, with their centroids
+    /// and whether the planner reaches them (reachable ones were given up: the state is
+    /// then `FrontiersUnreachable`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frontiers_left: Option<Vec<LeftFrontier>>,
     /// Exploration only: frontier targets driven to.
     pub frontier_targets: Option<u32>,
     /// Paths planned (first plans and replans).
@@ -452,10 +461,14 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
             let reach = reachable_area(world, &facts.start, facts.robot_radius_m);
             explored_fraction(world, &reach, map)
         }),
+        wrong_cell_fraction: explorer
+            .zip(sim)
+            .map(|(_, s)| wrong_cell_fraction(&s.sim.world().grid, map)),
         home_error_m: explorer
             .and_then(|_| record.truth.last())
             .map(|p| p.pose.distance(&facts.start)),
         exploration_state: explorer.map(|e| e.state),
+        frontiers_left: explorer.map(|e| e.given_up.clone()),
         frontier_targets: explorer.map(|e| e.targets_chosen),
         plans: w.resource::<PathPlan>().plans,
         localization: summarize(&health, &record.quality, &record.estimates, &record.truth),

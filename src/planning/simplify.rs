@@ -21,6 +21,7 @@
 
 use super::astar::Path;
 use super::obstacle_distance::ObstacleDistanceGrid;
+use crate::geometry::point_segment_distance;
 use crate::mapping::Cell;
 use crate::mapping::bresenham::walk_line;
 
@@ -30,18 +31,6 @@ fn point_square_distance(p: (f64, f64), lo: (f64, f64), side: f64) -> f64 {
     let ex = (lo.0 - p.0).max(p.0 - (lo.0 + side)).max(0.0);
     let ey = (lo.1 - p.1).max(p.1 - (lo.1 + side)).max(0.0);
     ex.hypot(ey)
-}
-
-/// Distance from point `p` to the segment `a`-`b`.
-fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a.0 + t * dx - p.0).hypot(a.1 + t * dy - p.1)
 }
 
 /// True when the segment `a`-`b` meets the square (slab test).

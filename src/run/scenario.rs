@@ -17,6 +17,7 @@ use crate::control::task::{MAX_LOOPER_LAPS, Task};
 use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
+use crate::sim::arena_gen::{ArenaConfig, generate};
 use crate::sim::diff_drive::RobotConfig;
 use crate::sim::faults::FaultsConfig;
 use crate::sim::lidar_sim::LidarConfig;
@@ -52,6 +53,9 @@ pub enum WorldSource {
     MapFile(String),
     /// A world drawn in the scenario itself.
     Ascii(AsciiWorld),
+    /// A seeded arena of rooms and corridors (`sim::arena_gen`); the scenario's `start`
+    /// is used as given (`botlab explore-suite` sets it to the arena's start).
+    Generated(ArenaConfig),
 }
 
 /// A scenario file.
@@ -161,8 +165,10 @@ impl Scenario {
                 "false (a global start) needs stack.mode: Localization".into(),
             ));
         }
-        if let WorldSource::Ascii(a) = &self.world {
-            a.validate().map_err(field("world"))?;
+        match &self.world {
+            WorldSource::Ascii(a) => a.validate().map_err(field("world"))?,
+            WorldSource::Generated(a) => a.validate().map_err(field("world"))?,
+            WorldSource::MapFile(_) => {}
         }
         if !(self.duration_s > 0.0 && self.duration_s.is_finite()) {
             return Err(("duration_s".into(), "must be a finite number > 0".into()));
@@ -232,6 +238,9 @@ impl Scenario {
             WorldSource::Ascii(a) => a
                 .to_world()
                 .map(|w| w.grid)
+                .map_err(|e| format!("world: {e}")),
+            WorldSource::Generated(a) => generate(a)
+                .map(|a| a.grid)
                 .map_err(|e| format!("world: {e}")),
         }
     }

@@ -15,7 +15,6 @@ use bevy_app::App;
 use crate::control::plugin::{Mission, MissionStatus};
 use crate::core::schedule::{TICK_PERIOD_S, Tick};
 use crate::core::{SensorInbox, TickClock};
-use crate::exploration::ExplorationState;
 use crate::exploration::plugin::Exploration;
 
 /// Ticks run after the task ends, so the robot comes to rest (one second).
@@ -90,10 +89,7 @@ pub struct TickInfo {
 /// tasks) the mission is no longer running.
 pub fn task_finished(app: &App) -> bool {
     match app.world().resource::<Exploration>().state() {
-        Some(state) => matches!(
-            state,
-            ExplorationState::Completed | ExplorationState::Failed
-        ),
+        Some(state) => state.is_final(),
         None => app.world().resource::<Mission>().status != MissionStatus::Running,
     }
 }

@@ -2,6 +2,7 @@
 //! noise and a simulated RPLidar A1. It only produces sensor data (`Sense` stage) and
 //! consumes velocity commands (`Actuate` stage).
 
+pub mod arena_gen;
 pub mod diff_drive;
 pub mod faults;
 pub mod lidar_sim;
