@@ -43,6 +43,9 @@ pub struct ExplorationConfig {
     pub home_tolerance_m: f64,
     /// Attempts to drive home before giving up. Default 5.
     pub home_attempts: u32,
+    /// Once the attempts are spent, a stop within this distance of home (by the
+    /// estimate) still ends the run at home; farther is `Failed`, m. Default 0.05.
+    pub home_close_enough_m: f64,
     /// Time stopped at home before the estimate is judged, s: the filter weighs a few
     /// more scans taken at rest. Default 1.0.
     pub home_settle_s: f64,
@@ -72,6 +75,7 @@ impl Default for ExplorationConfig {
             recheck_period_s: 3.0,
             home_tolerance_m: 0.02,
             home_attempts: 5,
+            home_close_enough_m: 0.05,
             home_settle_s: 1.0,
             stall_timeout_s: 30.0,
             min_progress_m: 0.05,
@@ -90,6 +94,7 @@ impl ExplorationConfig {
             ("frontier.reach_radius_m", self.frontier.reach_radius_m),
             ("recheck_period_s", self.recheck_period_s),
             ("home_tolerance_m", self.home_tolerance_m),
+            ("home_close_enough_m", self.home_close_enough_m),
             ("stall_timeout_s", self.stall_timeout_s),
             ("min_progress_m", self.min_progress_m),
             ("min_turn_progress_rad", self.min_turn_progress_rad),
@@ -324,7 +329,7 @@ impl Explorer {
                 self.settled_from_s = Some(progress.time_s);
                 return Decision::Hold;
             }
-            return self.home_again(go_home, cfg);
+            return self.home_again(go_home, &progress.pose, cfg);
         }
         if let Some(since) = self.settled_from_s
             && progress.time_s - since >= cfg.home_settle_s
@@ -334,14 +339,20 @@ impl Explorer {
                 self.state = self.outcome.unwrap_or(ExplorationState::Completed);
                 return Decision::Stop;
             }
-            return self.home_again(go_home, cfg);
+            return self.home_again(go_home, &progress.pose, cfg);
         }
         Decision::Continue
     }
 
-    fn home_again(&mut self, go_home: Decision, cfg: &ExplorationConfig) -> Decision {
+    fn home_again(&mut self, go_home: Decision, pose: &Pose2, cfg: &ExplorationConfig) -> Decision {
         if self.home_attempts >= cfg.home_attempts {
-            self.state = ExplorationState::Failed;
+            // Out of attempts: at home all the same when near enough (the estimate
+            // wanders by a centimetre or two at rest), else home cannot be reached.
+            self.state = if pose.distance(&self.home) <= cfg.home_close_enough_m {
+                self.outcome.unwrap_or(ExplorationState::Completed)
+            } else {
+                ExplorationState::Failed
+            };
             return Decision::Stop;
         }
         self.home_attempts += 1;
