@@ -11,7 +11,8 @@
 //! from its next-best point. A frontier with `attempts_per_frontier` failed points near
 //! it is given up; a failed point is forgotten, and its frontier tried again, once the
 //! map around it has changed (`retry_new_cells` more cells known within
-//! `retry_radius_m`). With no frontier left to try it turns to `ReturningHome`, plans to
+//! `retry_radius_m`). With no frontier left to try, but frontiers left, it first turns
+//! round once where it stands and chooses again; then it turns to `ReturningHome`, plans to
 //! the start pose, stops, lets the estimate settle `home_settle_s`, and drives again
 //! while it is more than `home_tolerance_m` away; at home it ends `Completed` when no
 //! frontier the planner can reach remained, `FrontiersUnreachable` when some did (the
@@ -221,6 +222,10 @@ pub struct Explorer {
     /// When the robot stopped at home (settling), s.
     settled_from_s: Option<f64>,
     watch: StallWatch,
+    /// Turning in place to look around before giving up (see [`Explorer::choose`]).
+    looking: bool,
+    /// Looked around since the last frontier target was chosen.
+    looked_around: bool,
 }
 
 /// Known cells of `map` within `radius_m` of `p`.
@@ -265,6 +270,13 @@ impl Explorer {
             ExplorationState::Initializing => {
                 if progress.time_s >= cfg.initial_wait_s {
                     self.state = ExplorationState::Exploring;
+                    return self.choose(map, distances, progress, astar, cfg);
+                }
+                Decision::Continue
+            }
+            ExplorationState::Exploring if self.looking => {
+                if progress.arrived || progress.plan_failure.is_some() {
+                    self.looking = false;
                     return self.choose(map, distances, progress, astar, cfg);
                 }
                 Decision::Continue
@@ -421,8 +433,19 @@ impl Explorer {
                 return Decision::Continue;
             }
             self.targets_chosen += 1;
+            self.looked_around = false;
             self.watch = StallWatch::new(progress.time_s);
             return Decision::GoTo(t.goal, None);
+        }
+        // Nothing left to try, but frontiers remain: turn round once where the robot
+        // stands before giving up (a map of a few scans, or one seen from a single
+        // heading, can leave the robot's surroundings too unknown to plan through).
+        if !self.frontiers.is_empty() && !self.looked_around {
+            self.looked_around = true;
+            self.looking = true;
+            self.target = None;
+            let back = crate::geometry::wrap_angle(progress.pose.theta + std::f64::consts::PI);
+            return Decision::GoTo((progress.pose.x, progress.pose.y), Some(back));
         }
         // Nothing left to try: which frontiers remain, and could the planner reach them?
         let reachable =
@@ -556,10 +579,22 @@ mod tests {
                 );
                 goals.push(g);
             } else {
-                assert_eq!(d2, Decision::GoTo((0.3, 0.5), Some(0.0)));
+                // Nothing left to try: first a turn round where it stands.
+                let pi = std::f64::consts::PI;
+                assert_eq!(d2, Decision::GoTo((0.3, 0.5), Some(pi)));
             }
         }
         assert_eq!(e.failed.len(), cfg.attempts_per_frontier as usize);
+        assert_eq!(e.state, ExplorationState::Exploring);
+        assert_eq!(
+            e.step(&map, &d, &progress(6.0, false, false), &astar, &cfg),
+            Decision::Continue
+        );
+        // Turned round and the frontier is still there: home.
+        assert_eq!(
+            e.step(&map, &d, &progress(8.0, true, false), &astar, &cfg),
+            Decision::GoTo((0.3, 0.5), Some(0.0))
+        );
         assert_eq!(e.state, ExplorationState::ReturningHome);
         assert!(e.step(&map, &d, &progress(9.0, true, false), &astar, &cfg) == Decision::Hold);
         assert_eq!(
