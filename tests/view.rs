@@ -156,6 +156,36 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
     let written = std::fs::read_to_string(out.join("map.map")).unwrap();
     assert!(map.starts_with("HTTP/1.1 200"), "{map}");
     assert_eq!(body, written);
+    // And as a ROS map_server pair, which botlab's own reader takes back cell for cell.
+    let yaml = http(&url, "GET", "/api/map.yaml", "");
+    assert!(yaml.starts_with("HTTP/1.1 200"), "{yaml}");
+    let yaml_body = yaml.split("\r\n\r\n").nth(1).unwrap_or("");
+    assert!(yaml_body.contains("image: map.pgm"), "{yaml_body}");
+    let pgm = http_bytes(&url, "/api/map.pgm");
+    let at = pgm
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("headers end");
+    let (head, pgm_body) = (&pgm[..at], &pgm[at + 4..]);
+    assert!(head.starts_with(b"HTTP/1.1 200"));
+    let saved = dir.join("saved");
+    std::fs::create_dir_all(&saved).unwrap();
+    std::fs::write(saved.join("map.yaml"), yaml_body).unwrap();
+    std::fs::write(saved.join("map.pgm"), pgm_body).unwrap();
+    let back = botlab::mapping::ros_map::read_pgm_yaml(&saved.join("map.yaml")).unwrap();
+    let original = botlab::mapping::map_io::read_any_map(&out.join("map.map")).unwrap();
+    assert_eq!(back.geometry.width, original.geometry.width);
+    assert_eq!(back.geometry.height, original.geometry.height);
+    // Trinary: occupied, free and unknown cells come back as such.
+    use botlab::mapping::log_odds::{is_free, is_occupied};
+    let class = |l: i8| (is_occupied(l), is_free(l));
+    let differ = back
+        .cells
+        .iter()
+        .zip(&original.cells)
+        .filter(|(a, b)| class(**a) != class(**b))
+        .count();
+    assert_eq!(differ, 0, "cells whose class changed through PGM/YAML");
     // A bad folder is an error that says so, not a panic.
     let bad = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["view", dir.join("nothing").to_str().unwrap()])
@@ -183,6 +213,21 @@ fn http_to(addr: SocketAddr, method: &str, path: &str, body: &str) -> String {
     .unwrap();
     let mut r = String::new();
     let _ = s.read_to_string(&mut r);
+    r
+}
+
+/// A GET whose body is binary (a PGM): the whole response, headers included.
+fn http_bytes(url: &str, path: &str) -> Vec<u8> {
+    let host = url.trim_start_matches("http://").split('/').next().unwrap();
+    let mut s = TcpStream::connect(host.parse::<SocketAddr>().unwrap()).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(30))).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\n\r\n"
+    )
+    .unwrap();
+    let mut r = Vec::new();
+    let _ = s.read_to_end(&mut r);
     r
 }
 

@@ -147,7 +147,7 @@ fn io_error(path: &Path) -> impl FnOnce(io::Error) -> RosMapError + '_ {
 }
 
 /// The binary PGM of a grid, top row first.
-fn encode_pgm(grid: &OccupancyGrid) -> Vec<u8> {
+pub fn encode_pgm(grid: &OccupancyGrid) -> Vec<u8> {
     let g = &grid.geometry;
     let mut out = format!("P5\n{} {}\n255\n", g.width, g.height).into_bytes();
     out.reserve(grid.cells.len());
@@ -163,8 +163,9 @@ fn encode_pgm(grid: &OccupancyGrid) -> Vec<u8> {
     out
 }
 
-/// The YAML describing a written PGM.
-fn yaml_text(g: &GridGeometry, image: &str) -> String {
+/// The YAML describing a PGM of a grid of geometry `g`, named `image` (relative to the
+/// YAML's folder, or absolute).
+pub fn yaml_text(g: &GridGeometry, image: &str) -> String {
     // `{:?}` keeps a decimal point on whole numbers (`-5.0`), so YAML reads floats.
     format!(
         "image: {image}\nresolution: {:?}\norigin: [{:?}, {:?}, 0.0]\nnegate: 0\n\

@@ -23,6 +23,9 @@ use super::snapshot::Frame;
 use super::state::{ViewState, delta_message};
 use super::status::SourceKind;
 use super::viewer::websocket;
+use crate::mapping::OccupancyGrid;
+use crate::mapping::map_file::format_map;
+use crate::mapping::ros_map::{encode_pgm, yaml_text};
 use crate::run::hooks::Pace;
 
 /// The page, embedded (no CDN, no build step: the robot has no internet).
@@ -106,7 +109,7 @@ fn hub(
     mut state: ViewState,
     mut frames: Receiver<Frame>,
     joins: Receiver<Sender<Utf8Bytes>>,
-    maps: Receiver<Sender<Option<String>>>,
+    maps: Receiver<Sender<Option<OccupancyGrid>>>,
     shared: &Shared,
 ) {
     // Each viewer's queue, and whether it has everything so far.
@@ -149,7 +152,7 @@ fn hub(
             }
             recv(maps) -> m => {
                 let Ok(tx) = m else { return };
-                let _ = tx.try_send(state.map_text());
+                let _ = tx.try_send(state.map_grid());
             }
             recv(joins) -> j => {
                 let Ok(tx) = j else { return };
@@ -181,22 +184,33 @@ fn serve(mut stream: TcpStream, shared: &Shared) {
         ),
         ("GET", "/ws") => websocket(stream, &req, shared),
         ("GET", "/api/status") => respond_json(&mut stream, 200, &shared.status_json()),
-        ("GET", "/api/map.map") => {
+        ("GET", "/api/map.map" | "/api/map.pgm" | "/api/map.yaml") => {
             let (tx, rx) = bounded(1);
-            let text = shared
+            let grid = shared
                 .maps
                 .send(tx)
                 .ok()
                 .and_then(|()| rx.recv_timeout(Duration::from_secs(10)).ok())
                 .flatten();
-            match text {
-                Some(t) => respond(&mut stream, 200, "text/plain; charset=utf-8", t.as_bytes()),
-                None => respond_json(
+            let Some(grid) = grid else {
+                respond_json(
                     &mut stream,
                     404,
                     &json!({"ok": false, "reason": "no map yet"}),
+                );
+                return;
+            };
+            // The course's .map, or a ROS map_server pair (the YAML names `map.pgm`,
+            // the name the page saves the PGM under).
+            let (kind, body) = match req.path.as_str() {
+                "/api/map.pgm" => ("image/x-portable-graymap", encode_pgm(&grid)),
+                "/api/map.yaml" => (
+                    "text/yaml; charset=utf-8",
+                    yaml_text(&grid.geometry, "map.pgm").into_bytes(),
                 ),
-            }
+                _ => ("text/plain; charset=utf-8", format_map(&grid).into_bytes()),
+            };
+            respond(&mut stream, 200, kind, &body);
         }
         ("POST", "/api/goal") => api_goal(&mut stream, &req, shared),
         ("POST", "/api/command") => api_command(&mut stream, &req, shared),

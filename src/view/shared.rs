@@ -10,6 +10,7 @@ use tungstenite::Utf8Bytes;
 
 use super::commands::Request;
 use super::status::SourceKind;
+use crate::mapping::OccupancyGrid;
 use crate::run::hooks::{Pace, Speed};
 
 /// The answer to a request: done (what was done) or refused (why).
@@ -49,7 +50,7 @@ pub struct Shared {
     pub observer_drops: AtomicU64,
     pub(super) joins: Sender<Sender<Utf8Bytes>>,
     /// Asks the hub for the map in the course's `.map` text (none yet: no map).
-    pub(super) maps: Sender<Sender<Option<String>>>,
+    pub(super) maps: Sender<Sender<Option<OccupancyGrid>>>,
 }
 
 impl Shared {

@@ -73,13 +73,13 @@ impl ViewState {
         Value::Object(m).to_string()
     }
 
-    /// The map in the course's `.map` text, when there is one (*Download map*).
-    pub fn map_text(&self) -> Option<String> {
+    /// The map on show, when there is one (*Download map*: `.map`, PGM and YAML).
+    pub fn map_grid(&self) -> Option<OccupancyGrid> {
         match &self.picture.map {
-            Some(MapUpdate::Full(g, cells)) => Some(format_map(&OccupancyGrid {
+            Some(MapUpdate::Full(g, cells)) => Some(OccupancyGrid {
                 geometry: *g,
                 cells: cells.clone(),
-            })),
+            }),
             _ => None,
         }
     }
