@@ -270,6 +270,17 @@ fn controls_on_a_non_loopback_bind_need_the_token() {
     let ok = http_to(addr, "POST", &format!("/api/goal?token={token}"), goal);
     assert!(ok.starts_with("HTTP/1.1 200"), "{ok}");
     assert!(ok.contains("planned"), "{ok}");
+    // Reset Map, with the token, on a SLAM run: the map built so far is forgotten.
+    let reset = http_to(
+        addr,
+        "POST",
+        &format!("/api/command?token={token}"),
+        r#"{"type":"reset_map"}"#,
+    );
+    assert!(
+        reset.starts_with("HTTP/1.1 200") && reset.contains("map reset"),
+        "{reset}"
+    );
     let body = format!(r#"{{"x":50,"y":0.5,"token":"{token}"}}"#);
     let off = http_to(addr, "POST", "/api/goal", &body);
     assert!(

@@ -104,9 +104,19 @@ pub(super) fn api_command(stream: &mut TcpStream, req: &http::Request, shared: &
     if !shared.allows(request_token(req)) {
         return respond_json(stream, 403, &refuse_without_token(shared));
     }
-    match dispatch(request, None, shared) {
+    // A map reset is answered by the observer (refused in localization); the rest
+    // are queued for the next tick.
+    let (tx, rx) = bounded(1);
+    let reply = matches!(request, Request::ResetMap).then_some(tx);
+    let answered = reply.is_some();
+    match dispatch(request, reply, shared) {
         Some(Err(e)) => respond_json(stream, 409, &json!({"ok": false, "reason": e})),
         Some(Ok(m)) => respond_json(stream, 200, &json!({"ok": true, "message": m})),
+        None if answered => match rx.recv_timeout(Duration::from_secs_f64(GOAL_REPLY_S)) {
+            Ok(Ok(m)) => respond_json(stream, 200, &json!({"ok": true, "message": m})),
+            Ok(Err(e)) => respond_json(stream, 409, &json!({"ok": false, "reason": e})),
+            Err(_) => respond_json(stream, 202, &json!({"ok": true, "message": "queued"})),
+        },
         None => respond_json(stream, 200, &json!({"ok": true, "message": "queued"})),
     }
 }

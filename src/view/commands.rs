@@ -40,6 +40,8 @@ pub enum Request {
     Step,
     /// The pace of a stepped run.
     Speed(Speed),
+    /// Forget the map built so far (SLAM and mapping; the page asks first).
+    ResetMap,
 }
 
 /// The wire form (`{"type": "goal", "x": 1.0, "y": 2.0}`, ...), before validation.
@@ -64,6 +66,7 @@ enum Wire {
     Speed {
         speed: SpeedWire,
     },
+    ResetMap {},
 }
 
 #[derive(Deserialize)]
@@ -91,6 +94,7 @@ pub fn parse_request(text: &str) -> Result<Request, String> {
         },
         Wire::Pause { paused } => Request::Pause(paused),
         Wire::Step {} => Request::Step,
+        Wire::ResetMap {} => Request::ResetMap,
         Wire::Speed { speed } => Request::Speed(match speed {
             SpeedWire::Factor(f) if f.is_finite() && f > 0.0 && f <= 1000.0 => Speed::Times(f),
             SpeedWire::Factor(f) => {
@@ -173,6 +177,11 @@ mod tests {
             Ok(Request::Speed(Speed::Times(10.0)))
         );
         assert_eq!(parse_request(r#"{"type":"step"}"#), Ok(Request::Step));
+        assert_eq!(
+            parse_request(r#"{"type":"reset_map"}"#),
+            Ok(Request::ResetMap)
+        );
+        assert!(parse_request(r#"{"type":"reset_map","all":true}"#).is_err());
         assert_eq!(
             parse_request(r#"{"type":"pause","paused":true}"#),
             Ok(Request::Pause(true))

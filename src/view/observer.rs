@@ -16,6 +16,7 @@ use super::status::{plan_words, read_status};
 use crate::control::Waypoint;
 use crate::control::plugin::{ControllerConfig, Mission};
 use crate::control::teleop::Teleop;
+use crate::core::Mode;
 use crate::exploration::ExplorationState;
 use crate::exploration::plugin::Exploration;
 use crate::mapping::plugin::OccupancyMap;
@@ -104,6 +105,20 @@ impl ViewObserver {
                     angular_radps: angular * cfg.max_angular_radps,
                 });
                 self.drive_at = Some(Instant::now());
+            }
+            Request::ResetMap => {
+                if *w.resource::<Mode>() == Mode::Localization {
+                    self.shared.refused.fetch_add(1, Ordering::Relaxed);
+                    return answer(
+                        &env.reply,
+                        Err("localization: the map is the one given, and stays".into()),
+                    );
+                }
+                let mut map = w.resource_mut::<OccupancyMap>();
+                map.grid.cells.fill(0);
+                map.version += 1;
+                let cells = map.grid.cells.len();
+                answer(&env.reply, Ok(format!("map reset: {cells} cells unknown")));
             }
             // The server applies the pace itself; nothing reaches here.
             Request::Pause(_) | Request::Step | Request::Speed(_) => {}

@@ -10,7 +10,6 @@ use serde_json::{Map, Value, json};
 
 use super::snapshot::{Frame, MapUpdate, TRACES};
 use super::status::Status;
-use crate::mapping::map_file::format_map;
 use crate::mapping::{GridGeometry, OccupancyGrid};
 
 /// Everything a viewer is shown.
