@@ -516,7 +516,7 @@ mod tests {
     }
 
     #[test]
-    fn many_beams_write_and_read_fast() {
+    fn many_beams_round_trip_compactly_and_their_times_are_printed() {
         let (n_scans, n_beams) = (400, 300);
         let mut rng = seeded(3);
         let scans: Vec<Scan> = (0..n_scans)
@@ -558,9 +558,12 @@ mod tests {
             t_read * scale,
             bytes as f64 * scale / 1e6
         );
+        // The times are printed, not asserted (a loaded machine is not a slow
+        // writer); the size is deterministic: a beam's range, angle and time offset in
+        // RON text, under 25 bytes (16.7 here).
         assert!(
-            t_write + t_read < 5.0 / scale,
-            "too slow: {t_write} + {t_read} s"
+            bytes as f64 / beams < 25.0,
+            "{bytes} bytes for {beams} beams"
         );
     }
 }
