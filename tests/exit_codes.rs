@@ -43,6 +43,23 @@ fn prefill_stale(out: &Path) {
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
 }
 
+/// Runs botlab with `args`, lets it work for 4 s, sends it `signal` (`-INT`, `-TERM`)
+/// and returns what it printed and how it exited.
+fn interrupted(args: &[std::ffi::OsString], signal: &str) -> std::process::Output {
+    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("botlab starts");
+    std::thread::sleep(Duration::from_secs(4));
+    let kill = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait_with_output().unwrap()
+}
+
 fn metrics(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
 }
@@ -85,21 +102,9 @@ fn ctrl_c_during_run_writes_every_output_marked_partial_and_exits_130() {
     let long = scenario(&dir, "long", 1000, 100_000.0);
     let out = dir.join("out");
     prefill_stale(&out);
-    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
-        .args(["run", "--quiet", "--out"])
-        .arg(&out)
-        .arg(&long)
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("botlab run starts");
-    // Let it run some ticks, then Ctrl-C.
-    std::thread::sleep(Duration::from_secs(4));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let output = child.wait_with_output().unwrap();
+    let mut args = vec!["run".into(), "--quiet".into(), "--out".into()];
+    args.extend([out.clone().into_os_string(), long.into_os_string()]);
+    let output = interrupted(&args, "-INT");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(130), "{stdout}");
     let m = metrics(&out);
@@ -154,20 +159,11 @@ fn sigterm_during_a_paced_replay_writes_every_output_marked_partial_and_exits_13
     let dir = common::scratch("exit_codes_replay_sigterm");
     let out = dir.join("out");
     prefill_stale(&out);
-    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
-        .args(["replay", "--quiet", "--speed", "1", "--out"])
-        .arg(&out)
-        .arg(&log)
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("botlab replay starts");
-    std::thread::sleep(Duration::from_secs(4));
-    let kill = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let output = child.wait_with_output().unwrap();
+    let mut args: Vec<std::ffi::OsString> = ["replay", "--quiet", "--speed", "1", "--out"]
+        .map(Into::into)
+        .into();
+    args.extend([out.clone().into_os_string(), log.clone().into_os_string()]);
+    let output = interrupted(&args, "-TERM");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(130), "{stdout}");
     let m = metrics(&out);

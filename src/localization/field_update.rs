@@ -19,11 +19,19 @@ use crate::mapping::{GridGeometry, OccupancyGrid};
 /// A box of cells, inclusive: `(x0, y0, x1, y1)`.
 pub type CellBox = (usize, usize, usize, usize);
 
-/// The box of cells where `a` and `b` differ, or `None` when they are equal (both
-/// `width`-wide row-major grids of one size).
-pub fn changed_box(width: usize, a: &[bool], b: &[bool]) -> Option<CellBox> {
+/// Brings `known` (a `width`-wide row-major grid of flags) up to `now`, in place, and
+/// returns the box of cells that changed, or `None` when none did.
+pub fn update_flags(
+    width: usize,
+    known: &mut [bool],
+    now: impl IntoIterator<Item = bool>,
+) -> Option<CellBox> {
     let mut bx: Option<CellBox> = None;
-    for (i, _) in a.iter().zip(b).enumerate().filter(|(_, (x, y))| x != y) {
+    for (i, (k, n)) in known.iter_mut().zip(now).enumerate() {
+        if *k == n {
+            continue;
+        }
+        *k = n;
         let (x, y) = (i % width, i / width);
         bx = Some(match bx {
             None => (x, y, x, y),
@@ -143,7 +151,7 @@ mod tests {
             }
             let mut model = SensorModel::build(&config, &map);
             for _ in 0..5 {
-                let before: Vec<bool> = map.cells.iter().map(|&c| c > threshold).collect();
+                let mut flags: Vec<bool> = map.cells.iter().map(|&c| c > threshold).collect();
                 // A few cells flipped in one neighbourhood (a scan's new walls), or
                 // anywhere.
                 let (cx, cy) = (rng.random_range(0..w), rng.random_range(0..h));
@@ -154,9 +162,8 @@ mod tests {
                     let c = &mut map.cells[y * w + x];
                     *c = if *c > threshold { -100 } else { 100 };
                 }
-                let after: Vec<bool> = map.cells.iter().map(|&c| c > threshold).collect();
                 let full = SensorModel::build(&config, &map);
-                match changed_box(w, &before, &after) {
+                match update_flags(w, &mut flags, map.cells.iter().map(|&c| c > threshold)) {
                     Some(b) => assert!(model.refresh_field(&config, &map, b)),
                     None => {}
                 }
@@ -173,12 +180,14 @@ mod tests {
 
     #[test]
     fn the_changed_box_spans_every_difference() {
-        let a = vec![false; 12];
-        let mut b = a.clone();
-        assert_eq!(changed_box(4, &a, &b), None);
+        let mut known = vec![false; 12];
+        let mut b = known.clone();
+        assert_eq!(update_flags(4, &mut known, b.clone()), None);
         b[5] = true; // (1, 1)
         b[11] = true; // (3, 2)
-        assert_eq!(changed_box(4, &a, &b), Some((1, 1, 3, 2)));
+        assert_eq!(update_flags(4, &mut known, b.clone()), Some((1, 1, 3, 2)));
+        assert_eq!(known, b, "brought up to date");
+        assert_eq!(update_flags(4, &mut known, b), None);
     }
 
     #[test]

@@ -15,7 +15,7 @@ use bevy_ecs::prelude::*;
 
 use super::confidence::Confidence;
 use super::config::FilterConfig;
-use super::field_update::changed_box;
+use super::field_update::update_flags;
 use super::free_space::FreeSpace;
 use super::motion_model::predict;
 use super::particles::Particles;
@@ -129,11 +129,16 @@ fn likelihood(
         // (`field_update`, exact) rather than transformed whole.
         let threshold = config.sensor_model.occupied_threshold();
         let (geometry, obstacles) = &mut state.model_obstacles;
-        let now: Vec<bool> = map.grid.cells.iter().map(|&c| c > threshold).collect();
-        let comparable = *geometry == Some(map.grid.geometry) && obstacles.len() == now.len();
-        let changed = comparable
-            .then(|| changed_box(map.grid.geometry.width, obstacles, &now))
-            .flatten();
+        let flags = map.grid.cells.iter().map(|&c| c > threshold);
+        let comparable =
+            *geometry == Some(map.grid.geometry) && obstacles.len() == map.grid.cells.len();
+        let changed = if comparable {
+            update_flags(map.grid.geometry.width, obstacles, flags)
+        } else {
+            *geometry = Some(map.grid.geometry);
+            *obstacles = flags.collect();
+            None
+        };
         let kept = match (&mut state.model, comparable) {
             (Some((version, model)), true) => {
                 let ok =
@@ -146,13 +151,11 @@ fn likelihood(
             _ => false,
         };
         if !kept {
-            *geometry = Some(map.grid.geometry);
             state.model = Some((
                 map.version,
                 SensorModel::build(&config.sensor_model, &map.grid),
             ));
         }
-        *obstacles = now;
     }
     let model = &state.model.as_ref().expect("built above").1;
     log_likelihoods_with(

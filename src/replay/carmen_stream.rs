@@ -3,7 +3,7 @@
 //!
 //! Order: the laser lines are sorted stably by `time_s`, a no-op once
 //! [`super::carmen_times::derive_backward_times`] has re-timed stamps going back in file
-//! order (as `open_log` does; the count stays as a check), and a line equal to the one
+//! order (as `open_log` does, so the count is 0 there), and a line equal to the one
 //! kept before it (same time, readings and poses) is dropped. Both are counted.
 //!
 //! Odometry at scan time `t`: [`interpolate_track`] of the given track (exact when the

@@ -248,13 +248,6 @@ fn open_carmen(path: &Path, synthetic: Option<u64>) -> Result<OpenedLog> {
         "scans without odometry at their time",
         no_odometry,
     );
-    if cs.out_of_order > 0 {
-        warnings.push(format!(
-            "{}: {} laser lines are stamped earlier than the line before them (sorted by time)",
-            path.display(),
-            cs.out_of_order
-        ));
-    }
     if cs.odometry.is_empty() {
         anyhow::bail!(
             "{}: no odometry at any scan's time (no ODOM lines; --synthetic-odometry SEED makes odometry from the laser poses)",
