@@ -90,6 +90,10 @@ console.log(`ok walls on the canvas after ${Date.now() - t0} ms (${dark} dark pi
 if (checks === "live") {
   // A click on the map at (0.5, 0.5) m: a goal the robot must reach.
   const goal = [0.5, 0.5];
+  // The controls are enabled once the first status says the source can be steered; a
+  // click before that is ignored by the page (seen once in CI, 87 ms after load).
+  await until("the controls are enabled", 5000, () =>
+    evaluate("!document.getElementById('clickgoal').disabled"));
   const [sx, sy] = await evaluate(`window.botlab.toScreen(${goal[0]}, ${goal[1]})`);
   for (const type of ["mousePressed", "mouseReleased"]) {
     await call("Input.dispatchMouseEvent", { type, x: sx, y: sy, button: "left", clickCount: 1 });
