@@ -203,6 +203,45 @@ pub fn peak_memory_mib() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// [`sweep`] of two paths at once, count by count, path 0 then path 1 (`time(path, n)`),
+/// each until its step takes over 150 ms or `cap` is reached.
+fn sweep_pair(
+    names: [&str; 2],
+    first: usize,
+    cap: usize,
+    threads: usize,
+    mut time: impl FnMut(usize, usize) -> (f64, f64),
+) -> [Sweep; 2] {
+    let mut out = names.map(|name| Sweep {
+        name: name.to_string(),
+        samples: Vec::new(),
+        beams: 0.0,
+        threads,
+    });
+    let mut n = first;
+    while n <= cap {
+        let mut going = false;
+        for (path, s) in out.iter_mut().enumerate() {
+            if s.samples.last().is_some_and(|x| x.median_ms > 150.0) {
+                continue;
+            }
+            let (ms, beams) = time(path, n);
+            s.beams = beams;
+            s.samples.push(Sample {
+                particles: n,
+                median_ms: ms,
+            });
+            eprintln!("  {}: {n} particles: median {ms:.2} ms", s.name);
+            going = true;
+        }
+        if !going {
+            break;
+        }
+        n *= 2;
+    }
+    out
+}
+
 /// Doubles the count from `first` until a step takes over 150 ms or `cap` is reached.
 fn sweep(
     name: &str,
@@ -272,34 +311,31 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         scans
     );
     let cap = if quick { 64_000 } else { 512_000 };
-    let prod = sweep(
-        "production",
+    // Each path beside its scalar kernel, count by count in turn, so that the kernels'
+    // ratio is measured under the same load.
+    let scalar = |f: FilterConfig| FilterConfig {
+        likelihood_kernel: LikelihoodKernel::Scalar,
+        ..f
+    };
+    let [prod, scalar_prod] = sweep_pair(
+        ["production", "production, scalar"],
         if quick { 4_000 } else { 1_000 },
         cap,
         threads,
-        |n| time_production(&stream, FilterConfig::default(), n, scans),
-    );
-    // The same path with the likelihood field's scalar kernel, in the same run, so the
-    // SIMD kernel's gain is measured under the same load.
-    let scalar = sweep(
-        "production, scalar",
-        if quick { 4_000 } else { 1_000 },
-        cap,
-        threads,
-        |n| {
-            let filter = FilterConfig {
-                likelihood_kernel: LikelihoodKernel::Scalar,
-                ..Default::default()
-            };
-            time_production(&stream, filter, n, scans)
+        |path, n| {
+            let f = [FilterConfig::default(), scalar(FilterConfig::default())][path].clone();
+            time_production(&stream, f, n, scans)
         },
     );
-    let report_prod = sweep(
-        "report model, production path",
+    let [report_prod, report_scalar] = sweep_pair(
+        ["report model, production path", "report model, scalar"],
         if quick { 1_000 } else { 500 },
         cap,
         threads,
-        |n| time_production(&stream, FilterConfig::report(), n, scans),
+        |path, n| {
+            let f = [FilterConfig::report(), scalar(FilterConfig::report())][path].clone();
+            time_production(&stream, f, n, scans)
+        },
     );
     // The baseline's map: what the production path built by the end of the warm-up.
     let mut app = bench_app(
@@ -334,7 +370,14 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         )
     });
     println!();
-    for s in [&base, &hoisted, &report_prod, &scalar, &prod] {
+    for s in [
+        &base,
+        &hoisted,
+        &report_scalar,
+        &report_prod,
+        &scalar_prod,
+        &prod,
+    ] {
         let (a, b) = s.fit();
         let label = match s.name.as_str() {
             "baseline" => {
@@ -343,7 +386,10 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
             "hoisted" => "baseline with the ray trigonometry hoisted (as LLVM compiles it plainly)",
             "production" => "production (likelihood field, SIMD kernel)",
             "production, scalar" => "production, scalar (likelihood field, scalar kernel)",
-            _ => "report ray-cast model on the production path",
+            "report model, scalar" => {
+                "report ray-cast model on the production path, scalar march (4 rays in flight)"
+            }
+            _ => "report ray-cast model on the production path, 8-lane march",
         };
         println!("{label}:");
         for x in &s.samples {
@@ -367,27 +413,36 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         "report model, production path ... {} particles at 10 Hz",
         report_prod.at_10hz()
     );
+    println!(
+        "report model, scalar ... {} particles at 10 Hz",
+        report_scalar.at_10hz()
+    );
+    println!(
+        "ratio report model / report model, scalar: {:.2}",
+        report_prod.at_10hz() as f64 / report_scalar.at_10hz().max(1) as f64
+    );
     println!("production ... {} particles at 10 Hz", prod.at_10hz());
     println!(
         "production, scalar ... {} particles at 10 Hz",
-        scalar.at_10hz()
+        scalar_prod.at_10hz()
     );
     println!(
         "ratio production / production, scalar: {:.2}",
-        prod.at_10hz() as f64 / scalar.at_10hz().max(1) as f64
+        prod.at_10hz() as f64 / scalar_prod.at_10hz().max(1) as f64
     );
     println!(
-        "rays/s per core: production {:.1} M, production, scalar {:.1} M, report model {:.1} M, baseline {:.2} M, hoisted baseline {:.2} M",
+        "rays/s per core: production {:.1} M, production, scalar {:.1} M, report model {:.1} M, report model, scalar {:.1} M, baseline {:.2} M, hoisted baseline {:.2} M",
         prod.rays_per_s_per_core() / 1e6,
-        scalar.rays_per_s_per_core() / 1e6,
+        scalar_prod.rays_per_s_per_core() / 1e6,
         report_prod.rays_per_s_per_core() / 1e6,
+        report_scalar.rays_per_s_per_core() / 1e6,
         base.rays_per_s_per_core() / 1e6,
         hoisted.rays_per_s_per_core() / 1e6
     );
     println!(
         "ratio production / baseline: {:.1}; production, scalar / baseline: {:.1}; report model on the production path / baseline: {:.1}",
         prod.at_10hz() as f64 / base.at_10hz().max(1) as f64,
-        scalar.at_10hz() as f64 / base.at_10hz().max(1) as f64,
+        scalar_prod.at_10hz() as f64 / base.at_10hz().max(1) as f64,
         report_prod.at_10hz() as f64 / base.at_10hz().max(1) as f64
     );
     println!(

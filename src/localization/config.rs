@@ -24,8 +24,9 @@ pub struct FilterConfig {
     pub action_model: ActionModelConfig,
     /// Sensor model. Default: likelihood field.
     pub sensor_model: SensorModelConfig,
-    /// How the likelihood field's beams are computed: `Simd` (default) or `Scalar`, the
-    /// reference kept for tests and the benchmark. Both give the same bits.
+    /// How the sensor model's per-beam loop runs: `Simd` (default; eight particles at once
+    /// for the likelihood field, eight rays at once for the report's casts) or `Scalar`,
+    /// the reference kept for tests and the benchmark. Both give the same bits.
     pub likelihood_kernel: LikelihoodKernel,
     /// When to resample. Default: when N_eff < 0.5 N.
     pub resample: ResamplePolicy,

@@ -3,6 +3,7 @@
 
 pub mod confidence;
 pub mod config;
+pub mod field_kernel;
 pub mod field_update;
 pub mod free_space;
 pub mod kld;
@@ -11,6 +12,7 @@ pub mod particles;
 pub mod plugin;
 pub mod quality;
 pub mod recovery;
+pub mod report_model;
 pub mod resample;
 pub mod sensor_model;
 

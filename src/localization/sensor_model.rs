@@ -20,7 +20,11 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::field_kernel::Field;
+pub use super::field_kernel::{LANES, LikelihoodKernel};
 use super::particles::Particles;
+pub use super::report_model::ReportModelConfig;
+use super::report_model::report_log_likelihood;
 use crate::core::rng::CHUNK;
 use crate::mapping::distance_grid::distance_transform;
 use crate::mapping::ray_march::RayMarcher;
@@ -58,26 +62,6 @@ impl Default for LikelihoodFieldConfig {
             max_distance_m: 0.5,
             occupied_threshold: 0,
             beam_weight: 1.0,
-        }
-    }
-}
-
-/// Parameters of the report's ray-cast model.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReportModelConfig {
-    /// Smallest error a beam's score divides by, m (the report leaves 0 undefined).
-    /// Default 0.001.
-    pub min_error_m: f64,
-    /// Cells with log odds above this stop a ray. Default 0.
-    pub occupied_threshold: i8,
-}
-
-impl Default for ReportModelConfig {
-    fn default() -> Self {
-        Self {
-            min_error_m: 0.001,
-            occupied_threshold: 0,
         }
     }
 }
@@ -133,23 +117,6 @@ impl SensorModelConfig {
         Ok(())
     }
 }
-
-/// How the likelihood field's per-beam loop runs. Both give the same bits (see
-/// [`log_likelihoods_with`]); the choice exists so the scalar path stays in the code, the
-/// tests and the benchmark as the reference the lanes are checked against.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LikelihoodKernel {
-    /// One particle at a time, beam after beam (the reference).
-    Scalar,
-    /// [`LANES`] particles at a time in `wide`'s portable, safe vectors (SSE2 / AVX on
-    /// x86-64, NEON on aarch64, a scalar fallback inside `wide` elsewhere) (default).
-    #[default]
-    Simd,
-}
-
-/// Particles weighed together by [`LikelihoodKernel::Simd`]: eight f32 lanes (`wide`'s
-/// `f32x8`), one AVX register or two SSE2 / NEON registers.
-pub const LANES: usize = 8;
 
 /// A sensor model made ready for one map: the tabulated field or the ray-cast mask.
 #[derive(Clone, Debug)]
@@ -282,8 +249,23 @@ impl SensorModel {
         }
     }
 
-    /// [`Self::log_likelihood`] with the scan already [`Self::prepare`]d.
+    /// [`Self::log_likelihood`] with the scan already [`Self::prepare`]d, by the
+    /// reference kernel ([`LikelihoodKernel::Scalar`]).
     pub fn log_likelihood_with(&self, x: f64, y: f64, theta: f64, prepared: &PreparedScan) -> f64 {
+        self.log_likelihood_by(x, y, theta, prepared, LikelihoodKernel::Scalar)
+    }
+
+    /// One pose's log likelihood by `kernel`: the field's scalar kernel (its lanes take
+    /// eight particles, see [`log_likelihoods_with`]), or the report's ray casts one at a
+    /// time or eight at a time. Every kernel gives the same bits.
+    fn log_likelihood_by(
+        &self,
+        x: f64,
+        y: f64,
+        theta: f64,
+        prepared: &PreparedScan,
+        kernel: LikelihoodKernel,
+    ) -> f64 {
         let (s, c) = theta.sin_cos();
         match (self, prepared) {
             (Self::LikelihoodField { .. }, PreparedScan::Field(beams)) => {
@@ -292,46 +274,12 @@ impl SensorModel {
             }
             (
                 Self::Report {
-                    geometry: g,
+                    geometry,
                     marcher,
                     config,
                 },
                 PreparedScan::Report(beams),
-            ) => {
-                let inv = 1.0 / g.meters_per_cell;
-                // The particle in cell units (cell corners at whole numbers).
-                let u0 = ((x - g.origin_x) * inv) as f32;
-                let v0 = ((y - g.origin_y) * inv) as f32;
-                let (c, s) = (c as f32, s as f32);
-                let min_error = (config.min_error_m * inv) as f32;
-                // The beam's origin and direction in the world, cast `LANES` at a time.
-                const LANES: usize = 4;
-                let ray = |&[ox, oy, bc, bs, _, max]: &[f32; 6]| {
-                    [
-                        u0 + c * ox - s * oy,
-                        v0 + s * ox + c * oy,
-                        c * bc - s * bs,
-                        s * bc + c * bs,
-                        max,
-                    ]
-                };
-                let term = |cast: f32, b: &[f32; 6]| 1.0 / (cast - b[4]).abs().max(min_error);
-                let mut score = 0.0f32;
-                let mut groups = beams.chunks_exact(LANES);
-                for g in &mut groups {
-                    let rays: [[f32; 5]; LANES] = std::array::from_fn(|k| ray(&g[k]));
-                    for (cast, b) in marcher.cast_many(&rays).into_iter().zip(g) {
-                        score += term(cast, b);
-                    }
-                }
-                for b in groups.remainder() {
-                    let [u, v, dx, dy, max] = ray(b);
-                    score += term(marcher.cast(u, v, dx, dy, max), b);
-                }
-                // Errors were measured in cells: each term is `res` times its value in
-                // metres (a common factor that normalisation would remove anyway).
-                ((score as f64) * inv).max(f64::MIN_POSITIVE).ln()
-            }
+            ) => report_log_likelihood(geometry, marcher, config, [x, y, s, c], beams, kernel),
             _ => unreachable!("a scan prepared for another sensor model"),
         }
     }
@@ -361,126 +309,6 @@ impl SensorModel {
     }
 }
 
-/// The likelihood field's tables, as both kernels read them.
-///
-/// For a particle at `(x, y, θ)` and a beam ending at `(eₓ, e_y)` in the robot frame
-/// (cell units), the endpoint in grid coordinates whose whole numbers are cell centres is
-/// `u = u₀ + cos θ eₓ - sin θ e_y`, `v = v₀ + sin θ eₓ + cos θ e_y` with
-/// `u₀ = (x - origin_x) / res - ½`; with `i = ⌊u⌋`, `j = ⌊v⌋`, `tₓ = u - i`, `t_y = v - j`
-/// and `dᵢⱼ` the cell distances,
-/// `d = (d₀₀ + (d₁₀ - d₀₀) tₓ) + ((d₀₁ + (d₁₁ - d₀₁) tₓ) - (d₀₀ + (d₁₀ - d₀₀) tₓ)) t_y`,
-/// the beam scores `table[min(⌊d · inv_step⌋, last)]` (its `ln p`), or `floor` when the
-/// endpoint is off the grid, and the particle scores the f32 sum over its beams in beam
-/// order.
-struct Field<'a> {
-    geometry: &'a GridGeometry,
-    distance_m: &'a [f32],
-    corners: &'a [[f32; 4]],
-    table: &'a [f32],
-    inv_step: f32,
-    floor: f32,
-}
-
-impl Field<'_> {
-    /// A particle's `[u₀, v₀, cos θ, sin θ]` in f32 (from f64, as both kernels take it).
-    #[inline]
-    fn pose(&self, x: f64, y: f64, sin: f64, cos: f64) -> [f32; 4] {
-        let g = self.geometry;
-        let inv = 1.0 / g.meters_per_cell;
-        // Cell centres sit at whole numbers of u = (x - origin) / res - 0.5.
-        [
-            ((x - g.origin_x) * inv - 0.5) as f32,
-            ((y - g.origin_y) * inv - 0.5) as f32,
-            cos as f32,
-            sin as f32,
-        ]
-    }
-
-    /// One particle, beam after beam: the reference kernel.
-    fn scalar(&self, [u0, v0, c, s]: [f32; 4], beams: &[[f32; 2]]) -> f32 {
-        let g = self.geometry;
-        let (umax, vmax) = (g.width as f32 - 1.0, g.height as f32 - 1.0);
-        let w = g.width;
-        let (distance_m, table) = (self.distance_m, self.table);
-        let last = table.len() - 1;
-        let mut sum = 0.0f32;
-        for &[ex, ey] in beams {
-            let u = u0 + c * ex - s * ey;
-            let v = v0 + s * ex + c * ey;
-            // The distance, bilinear between the four nearest cell centres: a
-            // nearest-cell look-up is flat across a cell, and the filter's mean
-            // then settles anywhere on that plateau. Both are >= 0 here, where
-            // truncation equals floor (no libm call).
-            let value = if u >= 0.0 && v >= 0.0 && u < umax && v < vmax {
-                let (i0, j0) = (u as usize, v as usize);
-                let (tx, ty) = (u - i0 as f32, v - j0 as f32);
-                let k = j0 * w + i0;
-                match (distance_m.get(k..k + 2), distance_m.get(k + w..k + w + 2)) {
-                    (Some(a), Some(b)) => {
-                        let bottom = a[0] + (a[1] - a[0]) * tx;
-                        let top = b[0] + (b[1] - b[0]) * tx;
-                        let d = bottom + (top - bottom) * ty;
-                        table[((d * self.inv_step) as usize).min(last)]
-                    }
-                    _ => self.floor,
-                }
-            } else {
-                self.floor
-            };
-            sum += value;
-        }
-        sum
-    }
-
-    /// [`Self::scalar`] for [`LANES`] particles at once, lane `l` the particle at
-    /// `pose[l]`, in `wide`'s portable vectors (AVX or two SSE2 registers on x86-64,
-    /// two NEON registers on aarch64, plain arrays elsewhere). Only the two look-ups (the
-    /// corners and the table) are per lane, there being no gather on SSE2 or NEON.
-    ///
-    /// Every lane does the scalar kernel's f32 operations in the same order (no fused
-    /// multiply-add, no reassociation) and sums its beams in beam order, so each lane's
-    /// result equals the scalar kernel's to the bit; a test checks it. Off-grid lanes
-    /// are steered to cell 0 so that every look-up is in bounds without a branch, and
-    /// take the floor instead of what they read.
-    fn lanes(&self, pose: &[[f32; 4]; LANES], beams: &[[f32; 2]]) -> [f32; LANES] {
-        use std::array::from_fn;
-        use wide::{f32x8, i32x8};
-        let g = self.geometry;
-        let (corners, table) = (self.corners, self.table);
-        let lane = |k: usize| f32x8::from_array(from_fn(|l| pose[l][k]));
-        let (u0, v0, c, s) = (lane(0), lane(1), lane(2), lane(3));
-        let zero = f32x8::splat(0.0);
-        let umax = f32x8::splat(g.width as f32 - 1.0);
-        let vmax = f32x8::splat(g.height as f32 - 1.0);
-        let w = i32x8::splat(g.width as i32);
-        let last = i32x8::splat(table.len() as i32 - 1);
-        let (inv_step, floor) = (f32x8::splat(self.inv_step), f32x8::splat(self.floor));
-        let mut sum = zero;
-        for &[ex, ey] in beams {
-            let (ex, ey) = (f32x8::splat(ex), f32x8::splat(ey));
-            let u = u0 + c * ex - s * ey;
-            let v = v0 + s * ex + c * ey;
-            let inside = u.simd_ge(zero) & v.simd_ge(zero) & u.simd_lt(umax) & v.simd_lt(vmax);
-            let (u, v) = (inside.select(u, zero), inside.select(v, zero));
-            // 0 <= u < width here: truncation is the scalar kernel's `as usize`.
-            let (i0, j0) = (u.fast_trunc_int(), v.fast_trunc_int());
-            let (tx, ty) = (u - f32x8::from_i32x8(i0), v - f32x8::from_i32x8(j0));
-            let k = (j0 * w + i0).to_array();
-            let q: [[f32; 4]; LANES] = from_fn(|l| corners[k[l] as usize]);
-            let corner = |n: usize| f32x8::from_array(from_fn(|l| q[l][n]));
-            let (a0, a1, b0, b1) = (corner(0), corner(1), corner(2), corner(3));
-            let bottom = a0 + (a1 - a0) * tx;
-            let top = b0 + (b1 - b0) * tx;
-            let d = bottom + (top - bottom) * ty;
-            // 0 <= d <= max_distance_m: truncation in i32 is the scalar `as usize`.
-            let t = (d * inv_step).fast_trunc_int().min(last).to_array();
-            let value = f32x8::from_array(from_fn(|l| table[t[l] as usize]));
-            sum += inside.select(value, floor);
-        }
-        sum.to_array()
-    }
-}
-
 /// Computes every particle's log likelihood into `out` with the default kernel
 /// ([`LikelihoodKernel::Simd`]); see [`log_likelihoods_with`].
 pub fn log_likelihoods(
@@ -494,8 +322,9 @@ pub fn log_likelihoods(
 
 /// Computes every particle's log likelihood into `out`, in parallel over fixed chunks
 /// (a pure function of each particle, so the thread count cannot change it). The
-/// likelihood field runs `kernel`; both kernels give the same bits. The report's model
-/// always casts its rays one particle at a time (its rays are grouped inside).
+/// model runs `kernel`; both kernels give the same bits. The report's model weighs one
+/// particle at a time either way, its rays cast together inside (eight lanes by
+/// [`LikelihoodKernel::Simd`]).
 pub fn log_likelihoods_with(
     model: &SensorModel,
     particles: &Particles,
@@ -506,7 +335,7 @@ pub fn log_likelihoods_with(
     out.resize(particles.len(), 0.0);
     let prepared = model.prepare(scan);
     let Particles { x, y, theta, .. } = particles;
-    let one = |i: usize| model.log_likelihood_with(x[i], y[i], theta[i], &prepared);
+    let one = |i: usize| model.log_likelihood_by(x[i], y[i], theta[i], &prepared, kernel);
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(chunk, o)| {
@@ -673,9 +502,14 @@ mod tests {
         // the room (a count that leaves a remainder after the lanes and the chunks).
         use rand::RngExt;
         let map = room();
-        let model = SensorModel::build(&SensorModelConfig::default(), &map);
+        let configs = [
+            SensorModelConfig::default(),
+            SensorModelConfig::Report(ReportModelConfig::default()),
+        ];
         let mut rng = crate::core::rng::stream(3, 0, 0, 0);
-        for trial in 0..4 {
+        for trial in 0..8 {
+            // The field's particle lanes, then the report's ray lanes.
+            let model = SensorModel::build(&configs[trial % 2], &map);
             let truth = Pose2::new(
                 rng.random_range(0.3..2.7),
                 rng.random_range(0.3..2.7),

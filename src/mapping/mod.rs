@@ -8,6 +8,7 @@ pub mod grid;
 pub mod log_odds;
 pub mod map_file;
 pub mod map_io;
+pub mod ray_lanes;
 pub mod ray_march;
 pub mod raycast;
 pub mod ros_map;

@@ -23,10 +23,10 @@ use super::grid::GridGeometry;
 /// The jump table of one grid, blocking cells marked in it.
 #[derive(Clone, Debug)]
 pub struct RayMarcher {
-    width: usize,
-    height: usize,
+    pub(super) width: usize,
+    pub(super) height: usize,
     /// Per cell: the safe jump from anywhere inside it, in cells, or [`BLOCKED`].
-    skip: Vec<f32>,
+    pub(super) skip: Vec<f32>,
 }
 
 /// The `skip` of a cell that stops rays.
@@ -175,15 +175,15 @@ impl RayMarcher {
             (r.cx, r.cy) = (px as i32, py as i32);
             r.find_boundaries();
         } else {
-            // One step of the cell walk.
+            // One step of the cell walk. The new cell's boundaries are computed afresh
+            // (not accumulated), as after a jump: every step then does the same
+            // arithmetic, which the eight-lane march relies on.
             if r.t_max_x < r.t_max_y {
                 r.cx += r.step_x;
                 r.t = r.t_max_x;
-                r.t_max_x += r.inv_x.abs();
             } else {
                 r.cy += r.step_y;
                 r.t = r.t_max_y;
-                r.t_max_y += r.inv_y.abs();
             }
             if r.t >= r.max {
                 return Some(r.max);
@@ -191,6 +191,7 @@ impl RayMarcher {
             if r.cx < 0 || r.cy < 0 || r.cx >= self.width as i32 || r.cy >= self.height as i32 {
                 return Some(r.max);
             }
+            r.find_boundaries();
         }
         None
     }
