@@ -54,3 +54,22 @@ fn slam_tum_is_identical_with_and_without_lcm_publishing() {
     assert!(!quiet.is_empty());
     assert!(quiet == published, "slam.tum differs with --lcm");
 }
+
+#[test]
+fn the_report_models_eight_lane_casts_give_the_same_slam_tum_with_one_and_two_threads() {
+    // The report's ray casts (eight rays per step in vectors) are a pure function of
+    // each particle, like the field's lanes.
+    let report = ["--models", "report"];
+    let one = run_with(1, 7, "_report", &report);
+    let two = run_with(2, 7, "_report", &report);
+    assert!(!one.is_empty());
+    assert!(
+        one == two,
+        "report model: slam.tum differs between 1 and 2 threads"
+    );
+    let defaults = run_with(1, 7, "_report_defaults", &[]);
+    assert_ne!(
+        one, defaults,
+        "the report's models weigh otherwise than the defaults"
+    );
+}
