@@ -116,22 +116,36 @@ fn drive_page(url: &str, shot: &Path, checks: &str) {
     assert!(shot.exists());
 }
 
-#[test]
-fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
-    let dir = common::scratch("view_browser");
-    let scenario = playground(&dir);
+/// Runs `botlab COMMAND INPUT --speed SPEED` with `--view` (its outputs in `dir/out`)
+/// and the page's `checks` against it in Chromium (screenshot `dir/CHECKS.png`).
+fn check_page_of(dir: &Path, command: &str, input: &Path, speed: &str, checks: &str) {
     let out = dir.join("out");
     let (_botlab, url) = start_botlab(&[
-        "run",
-        scenario.to_str().unwrap(),
+        command,
+        input.to_str().unwrap(),
         "--quiet",
         "--out",
         out.to_str().unwrap(),
         "--speed",
-        "2",
+        speed,
         "--view=127.0.0.1:0",
     ]);
-    drive_page(&url, &dir.join("live.png"), "live");
+    drive_page(&url, &dir.join(format!("{checks}.png")), checks);
+}
+
+#[test]
+fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
+    let dir = common::scratch("view_browser");
+    let scenario = playground(&dir);
+    check_page_of(&dir, "run", &scenario, "2", "live");
+}
+
+#[test]
+fn in_chromium_a_live_replays_time_slider_shows_the_past_and_live_follows_again() {
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let dir = common::scratch("view_replay_slider");
+    check_page_of(&dir, "replay", &log, "1", "replay");
+    assert!(dir.join("replay_past.png").exists());
 }
 
 #[test]
@@ -498,16 +512,29 @@ fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
     assert!(alone == watched, "slam.tum differs with a viewer connected");
 }
 
-/// Tick time with three viewers against none (a figure, not an assertion):
+/// Tick time with three viewers against none (a figure, not an assertion), side by side
+/// in one process on the smoke scenario: rounds alternate which goes first (so that a
+/// machine getting busier or quieter favours neither), and the median of the rounds'
+/// ratios is printed with each round:
 /// `cargo test --release --test view -- --ignored --nocapture tick_time`.
 #[test]
 #[ignore]
 fn tick_time_with_three_viewers_against_none() {
-    let mut rows = Vec::new();
-    for round in 0..3 {
-        let (_, none, _) = smoke_run("view_bench_none", 0);
-        let (_, three, frames) = smoke_run("view_bench_three", 3);
-        rows.push((none, three));
+    const ROUNDS: usize = 6;
+    let mut ratios = Vec::new();
+    let (mut sum_none, mut sum_three) = (0.0, 0.0);
+    for round in 0..ROUNDS {
+        let (none, three, frames) = if round % 2 == 0 {
+            let (_, none, _) = smoke_run("view_bench_none", 0);
+            let (_, three, frames) = smoke_run("view_bench_three", 3);
+            (none, three, frames)
+        } else {
+            let (_, three, frames) = smoke_run("view_bench_three", 3);
+            let (_, none, _) = smoke_run("view_bench_none", 0);
+            (none, three, frames)
+        };
+        ratios.push(three / none);
+        (sum_none, sum_three) = (sum_none + none, sum_three + three);
         println!(
             "round {round}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers ({frames} messages each), {:+.1} %",
             none * 1e3,
@@ -515,13 +542,17 @@ fn tick_time_with_three_viewers_against_none() {
             (three / none - 1.0) * 100.0
         );
     }
-    let n: f64 = rows.iter().map(|r| r.0).sum::<f64>() / rows.len() as f64;
-    let t: f64 = rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64;
+    ratios.sort_by(f64::total_cmp);
+    let median = (ratios[ROUNDS / 2 - 1] + ratios[ROUNDS / 2]) / 2.0;
+    let (n, t) = (sum_none / ROUNDS as f64, sum_three / ROUNDS as f64);
     println!(
-        "mean: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %",
+        "mean: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %; median of the rounds' ratios {:+.1} % (range {:+.1} % to {:+.1} %)",
         n * 1e3,
         t * 1e3,
-        (t / n - 1.0) * 100.0
+        (t / n - 1.0) * 100.0,
+        (median - 1.0) * 100.0,
+        (ratios[0] - 1.0) * 100.0,
+        (ratios[ROUNDS - 1] - 1.0) * 100.0
     );
     let (s, ticks) = *OBSERVER_TIME.lock().unwrap();
     println!(
@@ -558,4 +589,112 @@ fn pause_and_speed_requests_change_the_runs_pace_at_once() {
     // Malformed: refused, the pace untouched.
     assert!(post(r#"{"type":"speed","speed":-3}"#).starts_with("HTTP/1.1 400"));
     assert_eq!(pace.speed(), Speed::Times(10.0));
+}
+
+/// The JSON of `GET /api/status`.
+fn status_of(addr: SocketAddr) -> serde_json::Value {
+    let s = http_to(addr, "GET", "/api/status", "");
+    serde_json::from_str(s.split("\r\n\r\n").nth(1).unwrap_or("null")).unwrap()
+}
+
+/// Polls the status until `ok` holds (a run's state, not a time, is what is waited
+/// for; the deadline only keeps a broken run from hanging the test).
+fn status_until(
+    addr: SocketAddr,
+    what: &str,
+    ok: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let v = status_of(addr);
+        if ok(&v) {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "{what}: never; last status {v}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn localization_mode_freezes_the_map_mapping_mode_resumes_it_and_save_writes_it() {
+    use botlab::run::hooks::{Pace, Speed};
+    let dir = common::scratch("view_modes");
+    let scenario = Scenario::load(&playground(&dir)).unwrap();
+    let out = dir.join("out");
+    let (observer, server) =
+        start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
+    let observer = observer.with_out_dir(out.clone());
+    let addr = server.addr;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let run_stop = stop.clone();
+    let run = std::thread::spawn(move || {
+        let mut hooks = Hooks {
+            observers: vec![Box::new(observer)],
+            pace: Some(std::sync::Arc::new(Pace::new(Speed::Times(5.0)))),
+            keep_running: true,
+        };
+        let opts = RunOptions {
+            out_dir: Some(out),
+            ..Default::default()
+        };
+        run_scenario_with(&scenario, &opts, Some(&run_stop), &mut hooks).unwrap()
+    });
+    let post = |body: &str| http_to(addr, "POST", "/api/command", body);
+    // Arrange: a SLAM run that has inserted a few scans.
+    let s = status_until(addr, "a few scans in", |v| {
+        v["map_version"].as_u64() > Some(3)
+    });
+    assert_eq!(s["mode"], "Slam");
+    // Act: Localization Mode.
+    let r = post(r#"{"type":"set_mode","mode":"localization"}"#);
+    assert!(
+        r.starts_with("HTTP/1.1 200") && r.contains("no longer updated"),
+        "{r}"
+    );
+    // Assert: the status says so, and the map stops changing while ticks go on.
+    let frozen = status_until(addr, "localization mode", |v| v["mode"] == "Localization");
+    let (v0, t0) = (
+        frozen["map_version"].as_u64(),
+        frozen["tick"].as_u64().unwrap(),
+    );
+    let later = status_until(addr, "20 more ticks", |v| {
+        v["tick"].as_u64() > Some(t0 + 20)
+    });
+    assert_eq!(
+        later["map_version"].as_u64(),
+        v0,
+        "the map changed in localization"
+    );
+    assert_eq!(later["mode"], "Localization");
+    // Reset Map is refused in localization; mapping from known poses cannot be had.
+    let reset = post(r#"{"type":"reset_map"}"#);
+    assert!(reset.starts_with("HTTP/1.1 409"), "{reset}");
+    let mapping = post(r#"{"type":"set_mode","mode":"mapping"}"#);
+    assert!(
+        mapping.starts_with("HTTP/1.1 409") && mapping.contains("true poses"),
+        "{mapping}"
+    );
+    // Mapping Mode (SLAM) again: the map is updated again.
+    let r = post(r#"{"type":"set_mode","mode":"slam"}"#);
+    assert!(
+        r.starts_with("HTTP/1.1 200") && r.contains("updated from here on"),
+        "{r}"
+    );
+    status_until(addr, "the map updated again", |v| {
+        v["mode"] == "Slam" && v["map_version"].as_u64() > v0
+    });
+    // Save: the map as it is now, in the run's output folder, which reads back.
+    let saved = post(r#"{"type":"save_map"}"#);
+    assert!(saved.starts_with("HTTP/1.1 200"), "{saved}");
+    let body: serde_json::Value =
+        serde_json::from_str(saved.split("\r\n\r\n").nth(1).unwrap()).unwrap();
+    let saved_dir = PathBuf::from(body["dir"].as_str().expect("the reply says where"));
+    assert!(saved_dir.ends_with("out/saved_map"), "{saved_dir:?}");
+    assert_eq!(status_of(addr)["server"]["save_dir"], body["dir"]);
+    let map = botlab::mapping::map_io::read_any_map(&saved_dir.join("map.map")).unwrap();
+    let ros = botlab::mapping::ros_map::read_pgm_yaml(&saved_dir.join("map.yaml")).unwrap();
+    assert_eq!(map.geometry.width, ros.geometry.width);
+    assert!(map.cells.iter().any(|&c| c > 0), "no wall in the saved map");
+    stop.store(true, std::sync::atomic::Ordering::Release);
+    run.join().unwrap();
 }

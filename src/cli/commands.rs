@@ -118,7 +118,7 @@ pub fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&live, SourceKind::Sim)?;
+    let mut hooks = live_hooks(&live, SourceKind::Sim, &out)?;
     let m = run_scenario_with(
         &scenario,
         &RunOptions {
@@ -204,7 +204,7 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
         start: log.start,
     };
     let stop = stop_on_signal()?;
-    let mut hooks = live_hooks(&args.live, SourceKind::Replay)?;
+    let mut hooks = live_hooks(&args.live, SourceKind::Replay, &out_dir)?;
     let m = replay_with(&args.log, log, &opts, Some(stop), &mut hooks)?;
     print_metrics(&m);
     println!("outputs in {}", out_dir.display());
@@ -257,7 +257,7 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         max_duration_s: args.duration,
     };
     crate::output::files::clear_outputs(&out)?;
-    let mut hooks = live_hooks(&args.live, SourceKind::Robot)?;
+    let mut hooks = live_hooks(&args.live, SourceKind::Robot, &out)?;
     let (app, report) = run_robot_with(&cfg, &opts, shared, &mut hooks)?;
     crate::output::files::write_outputs(&app, &out)
         .with_context(|| format!("writing outputs to {}", out.display()))?;

@@ -1,6 +1,7 @@
 //! The flags that watch and pace a stepped run (`--speed`, `--view`, `--lcm`), turned
 //! into the run's [`Hooks`]: each watcher is one observer added here.
 
+use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::Result;
@@ -12,8 +13,9 @@ use crate::view::status::SourceKind;
 
 /// The hooks of `run`, `replay` and `robot` (`source` says which) for `live`: paced when
 /// `--speed` is given (as fast as possible otherwise; real time with `--view`), watched
-/// in a browser with `--view`, published live with `--lcm`.
-pub fn live_hooks(live: &LiveArgs, source: SourceKind) -> Result<Hooks> {
+/// in a browser with `--view` (whose *Save* writes under `out`), published live with
+/// `--lcm`.
+pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hooks> {
     let speed = live
         .speed
         .or(live.view.map(|_| Speed::Times(1.0)))
@@ -33,7 +35,9 @@ pub fn live_hooks(live: &LiveArgs, source: SourceKind) -> Result<Hooks> {
         });
         let (observer, server) = crate::view::start_live(addr, source, pace)?;
         eprintln!("view: {}", server.url());
-        hooks.observers.push(Box::new(observer));
+        hooks
+            .observers
+            .push(Box::new(observer.with_out_dir(out.to_path_buf())));
         hooks.keep_running = source == SourceKind::Sim;
     }
     if let Some(url) = &live.lcm {

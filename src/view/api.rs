@@ -6,7 +6,7 @@ use std::net::TcpStream;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
-use crossbeam_channel::{Sender, bounded};
+use crossbeam_channel::{Sender, TrySendError, bounded};
 use serde_json::{Value, json};
 
 use super::commands::{Request, parse_goal_body, parse_request};
@@ -54,7 +54,13 @@ pub(super) fn dispatch(
         _ => {
             return match shared.requests.try_send(Envelope { request, reply }) {
                 Ok(()) => None,
-                Err(_) => Some(Err("too many requests waiting for the next tick".into())),
+                Err(TrySendError::Full(_)) => {
+                    Some(Err("too many requests waiting for the next tick".into()))
+                }
+                Err(TrySendError::Disconnected(_)) => Some(Err(format!(
+                    "a {:?} source has nothing running to change",
+                    shared.source
+                ))),
             };
         }
     };
@@ -104,16 +110,26 @@ pub(super) fn api_command(stream: &mut TcpStream, req: &http::Request, shared: &
     if !shared.allows(request_token(req)) {
         return respond_json(stream, 403, &refuse_without_token(shared));
     }
-    // A map reset is answered by the observer (refused in localization); the rest
-    // are queued for the next tick.
+    // A map reset, a mode switch and a save are answered by the observer (done, or
+    // why not); the rest are queued for the next tick.
     let (tx, rx) = bounded(1);
-    let reply = matches!(request, Request::ResetMap).then_some(tx);
-    let answered = reply.is_some();
+    let saving = request == Request::SaveMap;
+    let answered = matches!(
+        request,
+        Request::ResetMap | Request::SetMode(_) | Request::SaveMap
+    );
+    let reply = answered.then_some(tx);
     match dispatch(request, reply, shared) {
         Some(Err(e)) => respond_json(stream, 409, &json!({"ok": false, "reason": e})),
         Some(Ok(m)) => respond_json(stream, 200, &json!({"ok": true, "message": m})),
         None if answered => match rx.recv_timeout(Duration::from_secs_f64(GOAL_REPLY_S)) {
-            Ok(Ok(m)) => respond_json(stream, 200, &json!({"ok": true, "message": m})),
+            Ok(Ok(m)) => {
+                let mut body = json!({"ok": true, "message": m});
+                if saving && let Some(d) = shared.save_dir.get() {
+                    body["dir"] = d.display().to_string().into();
+                }
+                respond_json(stream, 200, &body)
+            }
             Ok(Err(e)) => respond_json(stream, 409, &json!({"ok": false, "reason": e})),
             Err(_) => respond_json(stream, 202, &json!({"ok": true, "message": "queued"})),
         },

@@ -4,6 +4,7 @@
 
 use serde::Deserialize;
 
+use crate::core::Mode;
 use crate::run::hooks::Speed;
 
 /// The longest message accepted, bytes (a goal or a drive command is far shorter).
@@ -42,6 +43,12 @@ pub enum Request {
     Speed(Speed),
     /// Forget the map built so far (SLAM and mapping; the page asks first).
     ResetMap,
+    /// Switch the stack's mode between ticks: *Localization Mode* (localize on the map
+    /// as it is, which stops changing) or *Mapping Mode* (SLAM: the map is updated
+    /// again; the page asks first). Refused where it cannot be done (observer.rs).
+    SetMode(Mode),
+    /// Write the current map (`.map`, PGM/YAML) into the run's output folder.
+    SaveMap,
 }
 
 /// The wire form (`{"type": "goal", "x": 1.0, "y": 2.0}`, ...), before validation.
@@ -67,6 +74,18 @@ enum Wire {
         speed: SpeedWire,
     },
     ResetMap {},
+    SetMode {
+        mode: ModeWire,
+    },
+    SaveMap {},
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ModeWire {
+    Slam,
+    Localization,
+    Mapping,
 }
 
 #[derive(Deserialize)]
@@ -95,6 +114,12 @@ pub fn parse_request(text: &str) -> Result<Request, String> {
         Wire::Pause { paused } => Request::Pause(paused),
         Wire::Step {} => Request::Step,
         Wire::ResetMap {} => Request::ResetMap,
+        Wire::SetMode { mode } => Request::SetMode(match mode {
+            ModeWire::Slam => Mode::Slam,
+            ModeWire::Localization => Mode::Localization,
+            ModeWire::Mapping => Mode::Mapping,
+        }),
+        Wire::SaveMap {} => Request::SaveMap,
         Wire::Speed { speed } => Request::Speed(match speed {
             SpeedWire::Factor(f) if f.is_finite() && f > 0.0 && f <= 1000.0 => Speed::Times(f),
             SpeedWire::Factor(f) => {
@@ -183,6 +208,18 @@ mod tests {
         );
         assert!(parse_request(r#"{"type":"reset_map","all":true}"#).is_err());
         assert_eq!(
+            parse_request(r#"{"type":"set_mode","mode":"localization"}"#),
+            Ok(Request::SetMode(Mode::Localization))
+        );
+        assert_eq!(
+            parse_request(r#"{"type":"set_mode","mode":"slam"}"#),
+            Ok(Request::SetMode(Mode::Slam))
+        );
+        assert_eq!(
+            parse_request(r#"{"type":"save_map"}"#),
+            Ok(Request::SaveMap)
+        );
+        assert_eq!(
             parse_request(r#"{"type":"pause","paused":true}"#),
             Ok(Request::Pause(true))
         );
@@ -203,6 +240,12 @@ mod tests {
             r#"{"type":"speed","speed":0}"#,
             r#"{"type":"speed","speed":"fast"}"#,
             r#"{"type":"launch"}"#,
+            r#"{"type":"set_mode"}"#,
+            r#"{"type":"set_mode","mode":"Localization"}"#,
+            r#"{"type":"set_mode","mode":"explore"}"#,
+            r#"{"type":"set_mode","mode":1}"#,
+            r#"{"type":"set_mode","mode":"slam","force":true}"#,
+            r#"{"type":"save_map","path":"/etc/passwd"}"#,
         ] {
             assert!(parse_request(bad).is_err(), "{bad}");
         }

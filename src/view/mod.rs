@@ -1,17 +1,19 @@
 //! The cockpit: a web page served by botlab itself that shows a run while it happens
 //! (the map as it is built, rays, particles, traces, path, frontiers, obstacle
-//! distances, a status panel) and steers it (goals, Drive Mode, pause, step, speed),
-//! plus a small JSON API (`/api/status`, `/api/goal`, `/api/command`).
+//! distances, a status panel) and steers it (goals, Drive Mode, pause, step, speed,
+//! Localization / Mapping Mode, Reset Map, Save), plus a small JSON API (`/api/status`, `/api/goal`, `/api/command`).
 //!
 //! `observer` takes a frame after each tick, `server` serves it (HTTP; `viewer`: a
 //! WebSocket, a thread per viewer; bounded queues: a slow viewer loses frames, never a
 //! tick; `api`: the JSON requests),
 //! `snapshot` and `state` are what a frame holds and its JSON, `commands` validates
-//! what the viewers send, `recorded` loads a finished run for `botlab view DIR`.
+//! what the viewers send, `map_requests` says what the mode toggles and
+//! Save do, `recorded` loads a finished run for `botlab view DIR`.
 
 mod api;
 pub mod commands;
 pub mod http;
+pub mod map_requests;
 pub mod observer;
 pub mod recorded;
 pub mod server;

@@ -1,7 +1,9 @@
 //! The view's tick observer: after each tick it applies the viewers' requests (goals,
-//! Drive Mode, cancel) and hands the hub a frame of what changed, never waiting.
+//! Drive Mode, cancel, Reset Map, the mode toggles, Save) and hands the hub a frame of
+//! what changed, never waiting.
 
 use std::ops::ControlFlow;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
@@ -10,13 +12,14 @@ use bevy_app::App;
 use crossbeam_channel::{Receiver, Sender};
 
 use super::commands::Request;
+use super::map_requests::{save_map, saved_dir, switch_mode};
 use super::shared::{Envelope, Reply, Shared};
 use super::snapshot::{Baseline, Frame};
 use super::status::{plan_words, read_status};
 use crate::control::Waypoint;
 use crate::control::plugin::{ControllerConfig, Mission};
 use crate::control::teleop::Teleop;
-use crate::core::Mode;
+use crate::core::{Mode, PoseEstimate};
 use crate::exploration::ExplorationState;
 use crate::exploration::plugin::Exploration;
 use crate::mapping::plugin::OccupancyMap;
@@ -39,6 +42,8 @@ pub struct ViewObserver {
     pending: Vec<(Option<Sender<Reply>>, u64)>,
     /// When the held Drive Mode command arrived (wall clock: it is the viewer's key).
     drive_at: Option<Instant>,
+    /// The run's output folder (*Save* writes under it; none: Save is refused).
+    out_dir: Option<PathBuf>,
 }
 
 impl ViewObserver {
@@ -51,7 +56,16 @@ impl ViewObserver {
             baseline: Baseline::default(),
             pending: Vec::new(),
             drive_at: None,
+            out_dir: None,
         }
+    }
+
+    /// *Save* writes into `out_dir`'s [`SAVED_DIR`](super::map_requests::SAVED_DIR)
+    /// (the status names the folder).
+    pub fn with_out_dir(mut self, out_dir: PathBuf) -> Self {
+        let _ = self.shared.save_dir.set(saved_dir(&out_dir));
+        self.out_dir = Some(out_dir);
+        self
     }
 
     fn apply(&mut self, app: &mut App, env: Envelope) {
@@ -61,7 +75,8 @@ impl ViewObserver {
                 let _ = tx.try_send(r);
             }
         };
-        if !source.drivable() {
+        let steers = !matches!(env.request, Request::SetMode(_) | Request::SaveMap);
+        if steers && !source.drivable() {
             self.shared.refused.fetch_add(1, Ordering::Relaxed);
             return answer(
                 &env.reply,
@@ -70,6 +85,25 @@ impl ViewObserver {
         }
         let w = app.world_mut();
         match env.request {
+            Request::SetMode(to) => {
+                let from = *w.resource::<Mode>();
+                let state = w.resource::<PoseEstimate>().state;
+                let r = switch_mode(from, to, state);
+                match &r {
+                    Ok(_) => *w.resource_mut::<Mode>() = to,
+                    Err(_) => {
+                        self.shared.refused.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                answer(&env.reply, r);
+            }
+            Request::SaveMap => {
+                let r = match &self.out_dir {
+                    Some(d) => save_map(&w.resource::<OccupancyMap>().grid, d),
+                    None => Err("this run has no output folder to save into".into()),
+                };
+                answer(&env.reply, r);
+            }
             Request::Goal { x, y, theta } => {
                 let exploring = w.resource::<Exploration>().state().is_some_and(|s| {
                     !matches!(s, ExplorationState::Completed | ExplorationState::Failed)

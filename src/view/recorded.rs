@@ -59,6 +59,7 @@ pub fn load_recorded(dir: &Path) -> Result<ViewState> {
         true_pose: None,
         state: "-".into(),
         mode: "recorded".into(),
+        map_version: 0,
         particles: 0,
         neff: 0.0,
         fit: 0.0,

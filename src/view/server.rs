@@ -28,8 +28,10 @@ use crate::mapping::map_file::format_map;
 use crate::mapping::ros_map::{encode_pgm, yaml_text};
 use crate::run::hooks::Pace;
 
-/// The page, embedded (no CDN, no build step: the robot has no internet).
+/// The page and its script, embedded (no CDN, no build step: the robot has no
+/// internet).
 const PAGE: &str = include_str!("page.html");
+const PAGE_JS: &str = include_str!("page.js");
 
 /// A running server: its address and what its threads share.
 #[derive(Debug, Clone)]
@@ -82,6 +84,7 @@ pub fn start(
         viewers: AtomicUsize::new(0),
         viewer_drops: AtomicU64::new(0),
         observer_drops: AtomicU64::new(0),
+        save_dir: std::sync::OnceLock::new(),
         joins: joins_tx,
         maps: maps_tx,
     });
@@ -181,6 +184,12 @@ fn serve(mut stream: TcpStream, shared: &Shared) {
             200,
             "text/html; charset=utf-8",
             PAGE.as_bytes(),
+        ),
+        ("GET", "/page.js") => respond(
+            &mut stream,
+            200,
+            "text/javascript; charset=utf-8",
+            PAGE_JS.as_bytes(),
         ),
         ("GET", "/ws") => websocket(stream, &req, shared),
         ("GET", "/api/status") => respond_json(&mut stream, 200, &shared.status_json()),

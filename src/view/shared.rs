@@ -1,8 +1,9 @@
 //! What the view's threads share: the token, the pace, the requests' way to the
 //! observer, the latest status and the counters; and a request on its way.
 
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crossbeam_channel::Sender;
 use serde_json::{Value, json};
@@ -48,6 +49,8 @@ pub struct Shared {
     pub viewer_drops: AtomicU64,
     /// Frames the observer could not hand over (the hub's queue was full).
     pub observer_drops: AtomicU64,
+    /// Where *Save* writes (set once the observer knows the run's output folder).
+    pub save_dir: OnceLock<PathBuf>,
     pub(super) joins: Sender<Sender<Utf8Bytes>>,
     /// Asks the hub for the map in the course's `.map` text (none yet: no map).
     pub(super) maps: Sender<Sender<Option<OccupancyGrid>>>,
@@ -67,6 +70,7 @@ impl Shared {
             "frames_dropped_by_viewers": self.viewer_drops.load(Ordering::Relaxed),
             "frames_dropped_by_observer": self.observer_drops.load(Ordering::Relaxed),
             "token_required": self.token.is_some(),
+            "save_dir": self.save_dir.get().map(|d| d.display().to_string()),
         });
         if let Some(p) = &self.pace {
             s["pace"] = json!({

@@ -10,6 +10,7 @@ use crate::exploration::plugin::Exploration;
 use crate::geometry::Pose2;
 use crate::hardware::plugin::HardwareStatus;
 use crate::localization::plugin::FilterHealth;
+use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::{PathPlan, PlanStatus};
 use crate::run::tick_loop::TickInfo;
 use crate::sim::plugin::SimState;
@@ -71,8 +72,10 @@ pub struct Status {
     pub true_pose: Option<PoseJson>,
     /// Tracking / Searching / Lost.
     pub state: String,
-    /// Slam / Localization / Mapping.
+    /// Slam / Localization / Mapping (the toggles switch between the first two).
     pub mode: String,
+    /// The map's version: it goes up with every scan inserted (still in localization).
+    pub map_version: u64,
     /// Particles (0 in mapping mode).
     pub particles: usize,
     /// Effective sample size at the last weighed scan.
@@ -137,6 +140,7 @@ pub fn read_status(app: &App, source: SourceKind, info: Option<&TickInfo>) -> St
         true_pose: sim.map(|s| s.sim.true_pose().into()),
         state: format!("{:?}", estimate.state),
         mode: format!("{:?}", w.resource::<Mode>()),
+        map_version: w.resource::<OccupancyMap>().version,
         particles: health.map_or(0, |h| h.latest.particles),
         neff: health.map_or(0.0, |h| h.latest.neff),
         fit: health.map_or(0.0, |h| h.latest.fit),

@@ -1,15 +1,18 @@
 // Drives the cockpit in a real headless Chromium over the DevTools protocol (no npm
 // package: Node's own WebSocket and fetch). Usage:
-//   node --experimental-websocket cockpit.mjs CHROMIUM VIEW_URL SCREENSHOT.png CHECKS [WAIT_S]
+//   node --experimental-websocket cockpit.mjs CHROMIUM VIEW_URL SCREENSHOT.png CHECKS [WAIT_S [BACK_S]]
 // CHECKS: "live" (walls within 5 s, a click sets a goal the robot reaches, a held key
-// drives it) or "shot" (walls within 5 s, then a screenshot only, WAIT_S later).
+// drives it, the Localization / Mapping Mode toggles switch the mode, Mapping Mode after
+// a confirmation, Save writes the map), "replay" (walls within 5 s, the time slider
+// shows the past and Live follows the run again) or "shot" (walls within 5 s, then a
+// screenshot only, WAIT_S later; with BACK_S, the time slider moved BACK_S s back first).
 // Prints one line per check; exits non-zero on the first that fails.
 import { spawn } from "node:child_process";
 import { mkdtempSync, writeFileSync, readFileSync, existsSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
-const [chromium, url, shot, checks = "live", waitS = "0"] = process.argv.slice(2);
+const [chromium, url, shot, checks = "live", waitS = "0", backS] = process.argv.slice(2);
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const profile = mkdtempSync(join(tmpdir(), "botlab-chromium-"));
 const browser = spawn(chromium, [
@@ -53,9 +56,15 @@ const cdp = new WebSocket(targets.webSocketDebuggerUrl);
 await new Promise((r, j) => { cdp.onopen = r; cdp.onerror = () => j(new Error("CDP socket")); });
 let nextId = 1;
 const waiting = new Map();
+let dialogs = 0;
 cdp.onmessage = (e) => {
   const m = JSON.parse(e.data);
   if (m.id && waiting.has(m.id)) { waiting.get(m.id)(m); waiting.delete(m.id); }
+  // The page's confirm() (Mapping Mode, Reset Map): accepted, as a user would.
+  if (m.method === "Page.javascriptDialogOpening") {
+    dialogs++;
+    cdp.send(JSON.stringify({ id: nextId++, method: "Page.handleJavaScriptDialog", params: { accept: true } }));
+  }
 };
 function call(method, params = {}) {
   const id = nextId++;
@@ -123,9 +132,49 @@ if (checks === "live") {
   console.log(`ok the held key drove the robot ${moved.toFixed(2)} m`);
   await until("the robot stops after the key is released", 20000, async () => !(await status()).teleop);
   console.log("ok the drive command expired after the release");
+
+  // Localization Mode, then Mapping Mode (it asks first), then Save.
+  await evaluate("document.getElementById('localization').click()");
+  await until("Localization Mode", 10000, async () => (await status()).mode === "Localization");
+  await until("the toggle shows it", 5000, () => evaluate("document.getElementById('localization').classList.contains('on')"));
+  console.log("ok Localization Mode");
+  await evaluate("document.getElementById('mapping').click()");
+  await until("Mapping Mode (SLAM)", 10000, async () => (await status()).mode === "Slam");
+  if (dialogs < 1) await fail("Mapping Mode did not ask first");
+  console.log(`ok Mapping Mode after ${dialogs} confirmation`);
+  await evaluate("document.getElementById('save').click()");
+  const said = await until("Save answers where", 10000, () =>
+    evaluate("(t => t.includes('map saved in') && t)(document.getElementById('reply').textContent)"));
+  console.log(`ok Save: ${said}`);
+}
+
+if (checks === "replay") {
+  // The slider follows the replay; moved back, it shows the past; Live follows again.
+  await until("the time slider is shown", 5000, () => evaluate("!document.getElementById('timebox').classList.contains('hidden')"));
+  const span = "(s => parseFloat(s.max) - parseFloat(s.min))(document.getElementById('slider'))";
+  const t1 = await until("3 s of replay seen", 30000, () => evaluate(`(v => v > 3 && v)(${span})`));
+  const back = (await evaluate("parseFloat(document.getElementById('slider').min)")) + 1.0;
+  await evaluate(`(s => { s.value = ${back}; s.dispatchEvent(new Event("input")); })(document.getElementById('slider'))`);
+  const shown = await evaluate("[window.botlab.S.following, document.getElementById('status').textContent]");
+  if (shown[0] !== false || !shown[1].includes("the past")) await fail(`the slider did not go back: ${shown}`);
+  await sleep(1500);
+  const still = await evaluate("parseFloat(document.getElementById('slider').value)");
+  if (Math.abs(still - back) > 0.11) await fail(`the slider moved on its own to ${still} s`);
+  const grown = await evaluate(span);
+  if (!(grown > t1)) await fail(`the slider's range did not grow with the replay (${t1} s, then ${grown} s)`);
+  console.log(`ok the slider shows 1 s of ${grown.toFixed(1)} s while the replay goes on`);
+  await call("Page.captureScreenshot", { format: "png" }).then((png) => writeFileSync(shot.replace(/\.png$/, "_past.png"), Buffer.from(png.data, "base64")));
+  await evaluate("document.getElementById('live').click()");
+  await until("Live follows the replay again", 5000, () => evaluate(
+    "window.botlab.S.following && parseFloat(document.getElementById('slider').value) >= parseFloat(document.getElementById('slider').max) - 1e-9"));
+  console.log("ok Live follows the replay again");
 }
 
 await sleep(parseFloat(waitS) * 1000);
+if (backS !== undefined) {
+  await evaluate(`(s => { s.value = parseFloat(s.max) - ${parseFloat(backS)}; s.dispatchEvent(new Event("input")); })(document.getElementById('slider'))`);
+  await sleep(300);
+}
 const png = await call("Page.captureScreenshot", { format: "png" });
 writeFileSync(shot, Buffer.from(png.data, "base64"));
 console.log(`ok screenshot ${shot}`);
