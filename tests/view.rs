@@ -514,15 +514,15 @@ fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
 
 /// Tick time with three viewers against none (a figure, not an assertion), side by side
 /// in one process on the smoke scenario: rounds alternate which goes first (so that a
-/// machine getting busier or quieter favours neither), and the median of the rounds'
-/// ratios is printed with each round:
+/// machine getting busier or quieter favours neither). Printed: each round, the best
+/// round of each (the least disturbed by other work on the machine), the median of the
+/// rounds' ratios and the means:
 /// `cargo test --release --test view -- --ignored --nocapture tick_time`.
 #[test]
 #[ignore]
 fn tick_time_with_three_viewers_against_none() {
-    const ROUNDS: usize = 6;
-    let mut ratios = Vec::new();
-    let (mut sum_none, mut sum_three) = (0.0, 0.0);
+    const ROUNDS: usize = 8;
+    let (mut nones, mut threes, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     for round in 0..ROUNDS {
         let (none, three, frames) = if round % 2 == 0 {
             let (_, none, _) = smoke_run("view_bench_none", 0);
@@ -533,32 +533,42 @@ fn tick_time_with_three_viewers_against_none() {
             let (_, none, _) = smoke_run("view_bench_none", 0);
             (none, three, frames)
         };
-        ratios.push(three / none);
-        (sum_none, sum_three) = (sum_none + none, sum_three + three);
         println!(
             "round {round}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers ({frames} messages each), {:+.1} %",
             none * 1e3,
             three * 1e3,
             (three / none - 1.0) * 100.0
         );
+        nones.push(none);
+        threes.push(three);
+        ratios.push(three / none);
     }
+    let pct = |r: f64| (r - 1.0) * 100.0;
+    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     ratios.sort_by(f64::total_cmp);
     let median = (ratios[ROUNDS / 2 - 1] + ratios[ROUNDS / 2]) / 2.0;
-    let (n, t) = (sum_none / ROUNDS as f64, sum_three / ROUNDS as f64);
+    let (bn, bt) = (best(&nones), best(&threes));
     println!(
-        "mean: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %; median of the rounds' ratios {:+.1} % (range {:+.1} % to {:+.1} %)",
-        n * 1e3,
-        t * 1e3,
-        (t / n - 1.0) * 100.0,
-        (median - 1.0) * 100.0,
-        (ratios[0] - 1.0) * 100.0,
-        (ratios[ROUNDS - 1] - 1.0) * 100.0
+        "best of {ROUNDS}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %",
+        bn * 1e3,
+        bt * 1e3,
+        pct(bt / bn)
+    );
+    println!(
+        "median of the rounds' ratios {:+.1} % (from {:+.1} % to {:+.1} %); means {:.3} and {:.3} ms/tick: {:+.1} %",
+        pct(median),
+        pct(ratios[0]),
+        pct(ratios[ROUNDS - 1]),
+        mean(&nones) * 1e3,
+        mean(&threes) * 1e3,
+        pct(mean(&threes) / mean(&nones))
     );
     let (s, ticks) = *OBSERVER_TIME.lock().unwrap();
     println!(
-        "the view's observer: {:.1} us per tick over {ticks} ticks ({:.1} % of the unwatched tick)",
+        "the view's observer: {:.1} us per tick over {ticks} ticks ({:.1} % of the best unwatched tick)",
         s / ticks as f64 * 1e6,
-        s / ticks as f64 / n * 100.0
+        s / ticks as f64 / bn * 100.0
     );
 }
 
