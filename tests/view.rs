@@ -423,8 +423,18 @@ fn viewer(
     })
 }
 
-/// Times the observer it wraps: the view's own cost in the tick loop.
-struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<(f64, u64)>>);
+/// What a timed run's ticks took: the schedules (the status panel's tick time) and the
+/// view's observer after them.
+#[derive(Clone, Copy, Debug, Default)]
+struct TickTimes {
+    schedule_s: f64,
+    observer_s: f64,
+    ticks: u64,
+}
+
+/// Times the observer it wraps (the view's own cost in the tick loop) and adds up the
+/// schedule times of the ticks it hears of.
+struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<TickTimes>>);
 
 impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for Timed<T> {
     fn after_tick(
@@ -435,23 +445,55 @@ impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for T
         let t0 = Instant::now();
         let flow = self.0.after_tick(app, info);
         let mut g = self.1.lock().unwrap();
-        g.0 += t0.elapsed().as_secs_f64();
-        g.1 += 1;
+        g.observer_s += t0.elapsed().as_secs_f64();
+        g.schedule_s += info.took_s;
+        g.ticks += 1;
         flow
     }
 }
 
-/// Seconds spent in the view's observer, and the ticks it heard (a global, read by
-/// the benchmark only).
-static OBSERVER_TIME: std::sync::Mutex<(f64, u64)> = std::sync::Mutex::new((0.0, 0));
+/// The unwatched run's stand-in for the view (its timer hears the ticks).
+struct Unwatched;
 
-fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
+impl botlab::run::hooks::TickObserver for Unwatched {
+    fn after_tick(
+        &mut self,
+        _app: &mut bevy_app::App,
+        _info: &botlab::run::tick_loop::TickInfo,
+    ) -> std::ops::ControlFlow<()> {
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+/// One smoke run: its `slam.tum`, wall time per tick, the messages the slowest viewer
+/// read, and its ticks' times.
+struct SmokeRun {
+    slam: Vec<u8>,
+    wall_per_tick_s: f64,
+    frames: usize,
+    times: TickTimes,
+}
+
+impl SmokeRun {
+    /// The tick time a watched run pays: the schedule and the view's observer, s.
+    fn tick_s(&self) -> f64 {
+        (self.times.schedule_s + self.times.observer_s) / self.times.ticks.max(1) as f64
+    }
+}
+
+/// The smoke scenario with `viewers` WebSocket viewers reading frames (none: no view),
+/// as fast as possible or at `speed` times real time.
+fn smoke_run(name: &str, viewers: usize, speed: Option<f64>) -> SmokeRun {
+    use botlab::run::hooks::{Pace, Speed};
     let scenario = Scenario::load(&common::root().join("scenarios/smoke.ron")).unwrap();
     let dir = common::scratch(name);
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let mut hooks = Hooks::default();
+    let mut hooks = Hooks {
+        pace: speed.map(|s| std::sync::Arc::new(Pace::new(Speed::Times(s)))),
+        ..Default::default()
+    };
     let mut readers = Vec::new();
-    let mut timers = Vec::new();
+    let timer = std::sync::Arc::new(std::sync::Mutex::new(TickTimes::default()));
     if viewers > 0 {
         let (observer, server) =
             start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
@@ -471,11 +513,13 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
             );
             std::thread::sleep(Duration::from_millis(10));
         }
-        let timer = std::sync::Arc::new(std::sync::Mutex::new((0.0, 0)));
         hooks
             .observers
             .push(Box::new(Timed(observer, timer.clone())));
-        timers.push(timer);
+    } else {
+        hooks
+            .observers
+            .push(Box::new(Timed(Unwatched, timer.clone())));
     }
     let opts = RunOptions {
         out_dir: Some(dir.clone()),
@@ -489,87 +533,92 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
         .map(|r| r.join().unwrap())
         .min()
         .unwrap_or(0);
-    for t in timers {
-        let (s, n) = *t.lock().unwrap();
-        let mut g = OBSERVER_TIME.lock().unwrap();
-        g.0 += s;
-        g.1 += n;
-    }
-    let per_tick = m.wall_time_s / m.steps as f64;
-    (
-        std::fs::read(dir.join("slam.tum")).unwrap(),
-        per_tick,
+    let times = *timer.lock().unwrap();
+    SmokeRun {
+        slam: std::fs::read(dir.join("slam.tum")).unwrap(),
+        wall_per_tick_s: m.wall_time_s / m.steps as f64,
         frames,
-    )
+        times,
+    }
 }
 
 #[test]
 fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
-    let (alone, _, _) = smoke_run("view_det_alone", 0);
-    let (watched, _, frames) = smoke_run("view_det_watched", 1);
-    assert!(frames > 10, "the viewer got {frames} messages");
+    let alone = smoke_run("view_det_alone", 0, None).slam;
+    let watched = smoke_run("view_det_watched", 1, None);
+    assert!(
+        watched.frames > 10,
+        "the viewer got {} messages",
+        watched.frames
+    );
     assert!(!alone.is_empty());
-    assert!(alone == watched, "slam.tum differs with a viewer connected");
+    assert!(
+        alone == watched.slam,
+        "slam.tum differs with a viewer connected"
+    );
 }
 
-/// Tick time with three viewers against none (a figure, not an assertion), side by side
-/// in one process on the smoke scenario: rounds alternate which goes first (so that a
-/// machine getting busier or quieter favours neither). Printed: each round, the best
-/// round of each (the least disturbed by other work on the machine), the median of the
-/// rounds' ratios and the means:
+/// Runs `rounds` of the smoke scenario alone and with three viewers (alternating which
+/// goes first, so that a machine getting busier or quieter favours neither) and prints
+/// each round and, for each figure, the best round of each (the least disturbed by
+/// other work on the machine), the median of the rounds' ratios and the means.
+fn compare_viewers(label: &str, rounds: usize, speed: Option<f64>) {
+    let mut runs = Vec::new();
+    for round in 0..rounds {
+        let (none, three) = if round % 2 == 0 {
+            let none = smoke_run("view_bench_none", 0, speed);
+            (none, smoke_run("view_bench_three", 3, speed))
+        } else {
+            let three = smoke_run("view_bench_three", 3, speed);
+            (smoke_run("view_bench_none", 0, speed), three)
+        };
+        println!(
+            "{label} round {round}: tick {:.3} / {:.3} ms (schedule + view), wall {:.3} / {:.3} ms per tick, alone / 3 viewers ({} messages each); the view's observer {:.1} us per tick",
+            none.tick_s() * 1e3,
+            three.tick_s() * 1e3,
+            none.wall_per_tick_s * 1e3,
+            three.wall_per_tick_s * 1e3,
+            three.frames,
+            three.times.observer_s / three.times.ticks.max(1) as f64 * 1e6,
+        );
+        runs.push((none, three));
+    }
+    let pct = |r: f64| (r - 1.0) * 100.0;
+    let figures: [(&str, fn(&SmokeRun) -> f64); 2] = [
+        ("tick time (schedule + view)", SmokeRun::tick_s),
+        ("wall time per tick", |r| r.wall_per_tick_s),
+    ];
+    for (name, f) in figures {
+        let none: Vec<f64> = runs.iter().map(|(n, _)| f(n)).collect();
+        let three: Vec<f64> = runs.iter().map(|(_, t)| f(t)).collect();
+        let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut ratios: Vec<f64> = three.iter().zip(&none).map(|(t, n)| t / n).collect();
+        ratios.sort_by(f64::total_cmp);
+        let median = (ratios[(rounds - 1) / 2] + ratios[rounds / 2]) / 2.0;
+        println!(
+            "{label} {name}: best of {rounds} {:.3} ms alone, {:.3} ms with 3 viewers ({:+.1} %); median ratio {:+.1} % (rounds {:+.1} % to {:+.1} %); means {:+.1} %",
+            best(&none) * 1e3,
+            best(&three) * 1e3,
+            pct(best(&three) / best(&none)),
+            pct(median),
+            pct(ratios[0]),
+            pct(ratios[rounds - 1]),
+            pct(mean(&three) / mean(&none)),
+        );
+    }
+}
+
+/// Tick time with three viewers against none (figures, not assertions), side by side
+/// in one process on the smoke scenario: as fast as possible (hundreds of frames a
+/// second for the viewers, on the same 2 cores as the run) and paced at x10 (100 ticks
+/// a second, ten times the robot's rate):
 /// `cargo test --release --test view -- --ignored --nocapture tick_time`.
 #[test]
 #[ignore]
 fn tick_time_with_three_viewers_against_none() {
-    const ROUNDS: usize = 8;
-    let (mut nones, mut threes, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
-    for round in 0..ROUNDS {
-        let (none, three, frames) = if round % 2 == 0 {
-            let (_, none, _) = smoke_run("view_bench_none", 0);
-            let (_, three, frames) = smoke_run("view_bench_three", 3);
-            (none, three, frames)
-        } else {
-            let (_, three, frames) = smoke_run("view_bench_three", 3);
-            let (_, none, _) = smoke_run("view_bench_none", 0);
-            (none, three, frames)
-        };
-        println!(
-            "round {round}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers ({frames} messages each), {:+.1} %",
-            none * 1e3,
-            three * 1e3,
-            (three / none - 1.0) * 100.0
-        );
-        nones.push(none);
-        threes.push(three);
-        ratios.push(three / none);
-    }
-    let pct = |r: f64| (r - 1.0) * 100.0;
-    let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    ratios.sort_by(f64::total_cmp);
-    let median = (ratios[ROUNDS / 2 - 1] + ratios[ROUNDS / 2]) / 2.0;
-    let (bn, bt) = (best(&nones), best(&threes));
-    println!(
-        "best of {ROUNDS}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %",
-        bn * 1e3,
-        bt * 1e3,
-        pct(bt / bn)
-    );
-    println!(
-        "median of the rounds' ratios {:+.1} % (from {:+.1} % to {:+.1} %); means {:.3} and {:.3} ms/tick: {:+.1} %",
-        pct(median),
-        pct(ratios[0]),
-        pct(ratios[ROUNDS - 1]),
-        mean(&nones) * 1e3,
-        mean(&threes) * 1e3,
-        pct(mean(&threes) / mean(&nones))
-    );
-    let (s, ticks) = *OBSERVER_TIME.lock().unwrap();
-    println!(
-        "the view's observer: {:.1} us per tick over {ticks} ticks ({:.1} % of the best unwatched tick)",
-        s / ticks as f64 * 1e6,
-        s / ticks as f64 / bn * 100.0
-    );
+    compare_viewers("max", 8, None);
+    compare_viewers("x10", 4, Some(10.0));
 }
 
 #[test]
