@@ -200,6 +200,12 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
         .filter(|(a, b)| class(**a) != class(**b))
         .count();
     assert_eq!(differ, 0, "cells whose class changed through PGM/YAML");
+    // Nothing runs: the mode and Save are refused with the reason.
+    let save = http(&url, "POST", "/api/command", r#"{"type":"save_map"}"#);
+    assert!(
+        save.starts_with("HTTP/1.1 409") && save.contains("nothing running"),
+        "{save}"
+    );
     // A bad folder is an error that says so, not a panic.
     let bad = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["view", dir.join("nothing").to_str().unwrap()])
@@ -310,8 +316,10 @@ fn controls_on_a_non_loopback_bind_need_the_token() {
 /// Random messages: byte soup, and valid messages mutated (bytes changed, cut,
 /// numbers replaced by awkward ones).
 fn fuzzed_messages(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<String> {
-    const VALID: [&str; 6] = [
+    const VALID: [&str; 8] = [
         r#"{"type":"goal","x":1.5,"y":-2}"#,
+        r#"{"type":"set_mode","mode":"localization"}"#,
+        r#"{"type":"save_map"}"#,
         r#"{"type":"drive","linear":1,"angular":-0.5}"#,
         r#"{"type":"speed","speed":"max"}"#,
         r#"{"type":"pause","paused":true}"#,
@@ -386,7 +394,7 @@ fn fuzzed_browser_messages_never_panic_and_are_counted() {
         let v: serde_json::Value =
             serde_json::from_str(s.split("\r\n\r\n").nth(1).unwrap()).unwrap();
         let n = v["server"]["malformed_messages"].as_u64().unwrap() as usize;
-        if n >= malformed + 1 || Instant::now() > deadline {
+        if n > malformed || Instant::now() > deadline {
             break n;
         }
         std::thread::sleep(Duration::from_millis(50));
@@ -558,6 +566,9 @@ fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
     );
 }
 
+/// A figure of a run, by name.
+type Figure = (&'static str, fn(&SmokeRun) -> f64);
+
 /// Runs `rounds` of the smoke scenario alone and with three viewers (alternating which
 /// goes first, so that a machine getting busier or quieter favours neither) and prints
 /// each round and, for each figure, the best round of each (the least disturbed by
@@ -584,7 +595,7 @@ fn compare_viewers(label: &str, rounds: usize, speed: Option<f64>) {
         runs.push((none, three));
     }
     let pct = |r: f64| (r - 1.0) * 100.0;
-    let figures: [(&str, fn(&SmokeRun) -> f64); 2] = [
+    let figures: [Figure; 2] = [
         ("tick time (schedule + view)", SmokeRun::tick_s),
         ("wall time per tick", |r| r.wall_per_tick_s),
     ];
