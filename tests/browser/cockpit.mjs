@@ -155,8 +155,10 @@ if (checks === "replay") {
   const t1 = await until("3 s of replay seen", 30000, () => evaluate(`(v => v > 3 && v)(${span})`));
   const back = (await evaluate("parseFloat(document.getElementById('slider').min)")) + 1.0;
   await evaluate(`(s => { s.value = ${back}; s.dispatchEvent(new Event("input")); })(document.getElementById('slider'))`);
-  const shown = await evaluate("[window.botlab.S.following, document.getElementById('status').textContent]");
-  if (shown[0] !== false || !shown[1].includes("the past")) await fail(`the slider did not go back: ${shown}`);
+  if ((await evaluate("window.botlab.S.following")) !== false) await fail("the slider did not leave Live");
+  // The status panel is redrawn at the next animation frame.
+  await until("the status says it shows the past", 5000, () =>
+    evaluate("document.getElementById('status').textContent.includes('the past')"));
   await sleep(1500);
   const still = await evaluate("parseFloat(document.getElementById('slider').value)");
   if (Math.abs(still - back) > 0.11) await fail(`the slider moved on its own to ${still} s`);
