@@ -116,22 +116,36 @@ fn drive_page(url: &str, shot: &Path, checks: &str) {
     assert!(shot.exists());
 }
 
-#[test]
-fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
-    let dir = common::scratch("view_browser");
-    let scenario = playground(&dir);
+/// Runs `botlab COMMAND INPUT --speed SPEED` with `--view` (its outputs in `dir/out`)
+/// and the page's `checks` against it in Chromium (screenshot `dir/CHECKS.png`).
+fn check_page_of(dir: &Path, command: &str, input: &Path, speed: &str, checks: &str) {
     let out = dir.join("out");
     let (_botlab, url) = start_botlab(&[
-        "run",
-        scenario.to_str().unwrap(),
+        command,
+        input.to_str().unwrap(),
         "--quiet",
         "--out",
         out.to_str().unwrap(),
         "--speed",
-        "2",
+        speed,
         "--view=127.0.0.1:0",
     ]);
-    drive_page(&url, &dir.join("live.png"), "live");
+    drive_page(&url, &dir.join(format!("{checks}.png")), checks);
+}
+
+#[test]
+fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
+    let dir = common::scratch("view_browser");
+    let scenario = playground(&dir);
+    check_page_of(&dir, "run", &scenario, "2", "live");
+}
+
+#[test]
+fn in_chromium_a_live_replays_time_slider_shows_the_past_and_live_follows_again() {
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let dir = common::scratch("view_replay_slider");
+    check_page_of(&dir, "replay", &log, "1", "replay");
+    assert!(dir.join("replay_past.png").exists());
 }
 
 #[test]
@@ -186,6 +200,12 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
         .filter(|(a, b)| class(**a) != class(**b))
         .count();
     assert_eq!(differ, 0, "cells whose class changed through PGM/YAML");
+    // Nothing runs: the mode and Save are refused with the reason.
+    let save = http(&url, "POST", "/api/command", r#"{"type":"save_map"}"#);
+    assert!(
+        save.starts_with("HTTP/1.1 409") && save.contains("nothing running"),
+        "{save}"
+    );
     // A bad folder is an error that says so, not a panic.
     let bad = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["view", dir.join("nothing").to_str().unwrap()])
@@ -296,8 +316,10 @@ fn controls_on_a_non_loopback_bind_need_the_token() {
 /// Random messages: byte soup, and valid messages mutated (bytes changed, cut,
 /// numbers replaced by awkward ones).
 fn fuzzed_messages(rng: &mut Xoshiro256PlusPlus, n: usize) -> Vec<String> {
-    const VALID: [&str; 6] = [
+    const VALID: [&str; 8] = [
         r#"{"type":"goal","x":1.5,"y":-2}"#,
+        r#"{"type":"set_mode","mode":"localization"}"#,
+        r#"{"type":"save_map"}"#,
         r#"{"type":"drive","linear":1,"angular":-0.5}"#,
         r#"{"type":"speed","speed":"max"}"#,
         r#"{"type":"pause","paused":true}"#,
@@ -372,7 +394,7 @@ fn fuzzed_browser_messages_never_panic_and_are_counted() {
         let v: serde_json::Value =
             serde_json::from_str(s.split("\r\n\r\n").nth(1).unwrap()).unwrap();
         let n = v["server"]["malformed_messages"].as_u64().unwrap() as usize;
-        if n >= malformed + 1 || Instant::now() > deadline {
+        if n > malformed || Instant::now() > deadline {
             break n;
         }
         std::thread::sleep(Duration::from_millis(50));
@@ -409,8 +431,18 @@ fn viewer(
     })
 }
 
-/// Times the observer it wraps: the view's own cost in the tick loop.
-struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<(f64, u64)>>);
+/// What a timed run's ticks took: the schedules (the status panel's tick time) and the
+/// view's observer after them.
+#[derive(Clone, Copy, Debug, Default)]
+struct TickTimes {
+    schedule_s: f64,
+    observer_s: f64,
+    ticks: u64,
+}
+
+/// Times the observer it wraps (the view's own cost in the tick loop) and adds up the
+/// schedule times of the ticks it hears of.
+struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<TickTimes>>);
 
 impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for Timed<T> {
     fn after_tick(
@@ -421,23 +453,55 @@ impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for T
         let t0 = Instant::now();
         let flow = self.0.after_tick(app, info);
         let mut g = self.1.lock().unwrap();
-        g.0 += t0.elapsed().as_secs_f64();
-        g.1 += 1;
+        g.observer_s += t0.elapsed().as_secs_f64();
+        g.schedule_s += info.took_s;
+        g.ticks += 1;
         flow
     }
 }
 
-/// Seconds spent in the view's observer, and the ticks it heard (a global, read by
-/// the benchmark only).
-static OBSERVER_TIME: std::sync::Mutex<(f64, u64)> = std::sync::Mutex::new((0.0, 0));
+/// The unwatched run's stand-in for the view (its timer hears the ticks).
+struct Unwatched;
 
-fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
+impl botlab::run::hooks::TickObserver for Unwatched {
+    fn after_tick(
+        &mut self,
+        _app: &mut bevy_app::App,
+        _info: &botlab::run::tick_loop::TickInfo,
+    ) -> std::ops::ControlFlow<()> {
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+/// One smoke run: its `slam.tum`, wall time per tick, the messages the slowest viewer
+/// read, and its ticks' times.
+struct SmokeRun {
+    slam: Vec<u8>,
+    wall_per_tick_s: f64,
+    frames: usize,
+    times: TickTimes,
+}
+
+impl SmokeRun {
+    /// The tick time a watched run pays: the schedule and the view's observer, s.
+    fn tick_s(&self) -> f64 {
+        (self.times.schedule_s + self.times.observer_s) / self.times.ticks.max(1) as f64
+    }
+}
+
+/// The smoke scenario with `viewers` WebSocket viewers reading frames (none: no view),
+/// as fast as possible or at `speed` times real time.
+fn smoke_run(name: &str, viewers: usize, speed: Option<f64>) -> SmokeRun {
+    use botlab::run::hooks::{Pace, Speed};
     let scenario = Scenario::load(&common::root().join("scenarios/smoke.ron")).unwrap();
     let dir = common::scratch(name);
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let mut hooks = Hooks::default();
+    let mut hooks = Hooks {
+        pace: speed.map(|s| std::sync::Arc::new(Pace::new(Speed::Times(s)))),
+        ..Default::default()
+    };
     let mut readers = Vec::new();
-    let mut timers = Vec::new();
+    let timer = std::sync::Arc::new(std::sync::Mutex::new(TickTimes::default()));
     if viewers > 0 {
         let (observer, server) =
             start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
@@ -457,11 +521,13 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
             );
             std::thread::sleep(Duration::from_millis(10));
         }
-        let timer = std::sync::Arc::new(std::sync::Mutex::new((0.0, 0)));
         hooks
             .observers
             .push(Box::new(Timed(observer, timer.clone())));
-        timers.push(timer);
+    } else {
+        hooks
+            .observers
+            .push(Box::new(Timed(Unwatched, timer.clone())));
     }
     let opts = RunOptions {
         out_dir: Some(dir.clone()),
@@ -475,60 +541,95 @@ fn smoke_run(name: &str, viewers: usize) -> (Vec<u8>, f64, usize) {
         .map(|r| r.join().unwrap())
         .min()
         .unwrap_or(0);
-    for t in timers {
-        let (s, n) = *t.lock().unwrap();
-        let mut g = OBSERVER_TIME.lock().unwrap();
-        g.0 += s;
-        g.1 += n;
-    }
-    let per_tick = m.wall_time_s / m.steps as f64;
-    (
-        std::fs::read(dir.join("slam.tum")).unwrap(),
-        per_tick,
+    let times = *timer.lock().unwrap();
+    SmokeRun {
+        slam: std::fs::read(dir.join("slam.tum")).unwrap(),
+        wall_per_tick_s: m.wall_time_s / m.steps as f64,
         frames,
-    )
+        times,
+    }
 }
 
 #[test]
 fn a_watched_run_writes_the_same_trajectory_as_an_unwatched_one() {
-    let (alone, _, _) = smoke_run("view_det_alone", 0);
-    let (watched, _, frames) = smoke_run("view_det_watched", 1);
-    assert!(frames > 10, "the viewer got {frames} messages");
+    let alone = smoke_run("view_det_alone", 0, None).slam;
+    let watched = smoke_run("view_det_watched", 1, None);
+    assert!(
+        watched.frames > 10,
+        "the viewer got {} messages",
+        watched.frames
+    );
     assert!(!alone.is_empty());
-    assert!(alone == watched, "slam.tum differs with a viewer connected");
+    assert!(
+        alone == watched.slam,
+        "slam.tum differs with a viewer connected"
+    );
 }
 
-/// Tick time with three viewers against none (a figure, not an assertion):
+/// A figure of a run, by name.
+type Figure = (&'static str, fn(&SmokeRun) -> f64);
+
+/// Runs `rounds` of the smoke scenario alone and with three viewers (alternating which
+/// goes first, so that a machine getting busier or quieter favours neither) and prints
+/// each round and, for each figure, the best round of each (the least disturbed by
+/// other work on the machine), the median of the rounds' ratios and the means.
+fn compare_viewers(label: &str, rounds: usize, speed: Option<f64>) {
+    let mut runs = Vec::new();
+    for round in 0..rounds {
+        let (none, three) = if round % 2 == 0 {
+            let none = smoke_run("view_bench_none", 0, speed);
+            (none, smoke_run("view_bench_three", 3, speed))
+        } else {
+            let three = smoke_run("view_bench_three", 3, speed);
+            (smoke_run("view_bench_none", 0, speed), three)
+        };
+        println!(
+            "{label} round {round}: tick {:.3} / {:.3} ms (schedule + view), wall {:.3} / {:.3} ms per tick, alone / 3 viewers ({} messages each); the view's observer {:.1} us per tick",
+            none.tick_s() * 1e3,
+            three.tick_s() * 1e3,
+            none.wall_per_tick_s * 1e3,
+            three.wall_per_tick_s * 1e3,
+            three.frames,
+            three.times.observer_s / three.times.ticks.max(1) as f64 * 1e6,
+        );
+        runs.push((none, three));
+    }
+    let pct = |r: f64| (r - 1.0) * 100.0;
+    let figures: [Figure; 2] = [
+        ("tick time (schedule + view)", SmokeRun::tick_s),
+        ("wall time per tick", |r| r.wall_per_tick_s),
+    ];
+    for (name, f) in figures {
+        let none: Vec<f64> = runs.iter().map(|(n, _)| f(n)).collect();
+        let three: Vec<f64> = runs.iter().map(|(_, t)| f(t)).collect();
+        let best = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut ratios: Vec<f64> = three.iter().zip(&none).map(|(t, n)| t / n).collect();
+        ratios.sort_by(f64::total_cmp);
+        let median = (ratios[(rounds - 1) / 2] + ratios[rounds / 2]) / 2.0;
+        println!(
+            "{label} {name}: best of {rounds} {:.3} ms alone, {:.3} ms with 3 viewers ({:+.1} %); median ratio {:+.1} % (rounds {:+.1} % to {:+.1} %); means {:+.1} %",
+            best(&none) * 1e3,
+            best(&three) * 1e3,
+            pct(best(&three) / best(&none)),
+            pct(median),
+            pct(ratios[0]),
+            pct(ratios[rounds - 1]),
+            pct(mean(&three) / mean(&none)),
+        );
+    }
+}
+
+/// Tick time with three viewers against none (figures, not assertions), side by side
+/// in one process on the smoke scenario: as fast as possible (hundreds of frames a
+/// second for the viewers, on the same 2 cores as the run) and paced at x10 (100 ticks
+/// a second, ten times the robot's rate):
 /// `cargo test --release --test view -- --ignored --nocapture tick_time`.
 #[test]
 #[ignore]
 fn tick_time_with_three_viewers_against_none() {
-    let mut rows = Vec::new();
-    for round in 0..3 {
-        let (_, none, _) = smoke_run("view_bench_none", 0);
-        let (_, three, frames) = smoke_run("view_bench_three", 3);
-        rows.push((none, three));
-        println!(
-            "round {round}: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers ({frames} messages each), {:+.1} %",
-            none * 1e3,
-            three * 1e3,
-            (three / none - 1.0) * 100.0
-        );
-    }
-    let n: f64 = rows.iter().map(|r| r.0).sum::<f64>() / rows.len() as f64;
-    let t: f64 = rows.iter().map(|r| r.1).sum::<f64>() / rows.len() as f64;
-    println!(
-        "mean: {:.3} ms/tick alone, {:.3} ms/tick with 3 viewers: {:+.1} %",
-        n * 1e3,
-        t * 1e3,
-        (t / n - 1.0) * 100.0
-    );
-    let (s, ticks) = *OBSERVER_TIME.lock().unwrap();
-    println!(
-        "the view's observer: {:.1} us per tick over {ticks} ticks ({:.1} % of the unwatched tick)",
-        s / ticks as f64 * 1e6,
-        s / ticks as f64 / n * 100.0
-    );
+    compare_viewers("max", 8, None);
+    compare_viewers("x10", 4, Some(10.0));
 }
 
 #[test]
@@ -558,4 +659,112 @@ fn pause_and_speed_requests_change_the_runs_pace_at_once() {
     // Malformed: refused, the pace untouched.
     assert!(post(r#"{"type":"speed","speed":-3}"#).starts_with("HTTP/1.1 400"));
     assert_eq!(pace.speed(), Speed::Times(10.0));
+}
+
+/// The JSON of `GET /api/status`.
+fn status_of(addr: SocketAddr) -> serde_json::Value {
+    let s = http_to(addr, "GET", "/api/status", "");
+    serde_json::from_str(s.split("\r\n\r\n").nth(1).unwrap_or("null")).unwrap()
+}
+
+/// Polls the status until `ok` holds (a run's state, not a time, is what is waited
+/// for; the deadline only keeps a broken run from hanging the test).
+fn status_until(
+    addr: SocketAddr,
+    what: &str,
+    ok: impl Fn(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let v = status_of(addr);
+        if ok(&v) {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "{what}: never; last status {v}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn localization_mode_freezes_the_map_mapping_mode_resumes_it_and_save_writes_it() {
+    use botlab::run::hooks::{Pace, Speed};
+    let dir = common::scratch("view_modes");
+    let scenario = Scenario::load(&playground(&dir)).unwrap();
+    let out = dir.join("out");
+    let (observer, server) =
+        start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
+    let observer = observer.with_out_dir(out.clone());
+    let addr = server.addr;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let run_stop = stop.clone();
+    let run = std::thread::spawn(move || {
+        let mut hooks = Hooks {
+            observers: vec![Box::new(observer)],
+            pace: Some(std::sync::Arc::new(Pace::new(Speed::Times(5.0)))),
+            keep_running: true,
+        };
+        let opts = RunOptions {
+            out_dir: Some(out),
+            ..Default::default()
+        };
+        run_scenario_with(&scenario, &opts, Some(&run_stop), &mut hooks).unwrap()
+    });
+    let post = |body: &str| http_to(addr, "POST", "/api/command", body);
+    // Arrange: a SLAM run that has inserted a few scans.
+    let s = status_until(addr, "a few scans in", |v| {
+        v["map_version"].as_u64() > Some(3)
+    });
+    assert_eq!(s["mode"], "Slam");
+    // Act: Localization Mode.
+    let r = post(r#"{"type":"set_mode","mode":"localization"}"#);
+    assert!(
+        r.starts_with("HTTP/1.1 200") && r.contains("no longer updated"),
+        "{r}"
+    );
+    // Assert: the status says so, and the map stops changing while ticks go on.
+    let frozen = status_until(addr, "localization mode", |v| v["mode"] == "Localization");
+    let (v0, t0) = (
+        frozen["map_version"].as_u64(),
+        frozen["tick"].as_u64().unwrap(),
+    );
+    let later = status_until(addr, "20 more ticks", |v| {
+        v["tick"].as_u64() > Some(t0 + 20)
+    });
+    assert_eq!(
+        later["map_version"].as_u64(),
+        v0,
+        "the map changed in localization"
+    );
+    assert_eq!(later["mode"], "Localization");
+    // Reset Map is refused in localization; mapping from known poses cannot be had.
+    let reset = post(r#"{"type":"reset_map"}"#);
+    assert!(reset.starts_with("HTTP/1.1 409"), "{reset}");
+    let mapping = post(r#"{"type":"set_mode","mode":"mapping"}"#);
+    assert!(
+        mapping.starts_with("HTTP/1.1 409") && mapping.contains("true poses"),
+        "{mapping}"
+    );
+    // Mapping Mode (SLAM) again: the map is updated again.
+    let r = post(r#"{"type":"set_mode","mode":"slam"}"#);
+    assert!(
+        r.starts_with("HTTP/1.1 200") && r.contains("updated from here on"),
+        "{r}"
+    );
+    status_until(addr, "the map updated again", |v| {
+        v["mode"] == "Slam" && v["map_version"].as_u64() > v0
+    });
+    // Save: the map as it is now, in the run's output folder, which reads back.
+    let saved = post(r#"{"type":"save_map"}"#);
+    assert!(saved.starts_with("HTTP/1.1 200"), "{saved}");
+    let body: serde_json::Value =
+        serde_json::from_str(saved.split("\r\n\r\n").nth(1).unwrap()).unwrap();
+    let saved_dir = PathBuf::from(body["dir"].as_str().expect("the reply says where"));
+    assert!(saved_dir.ends_with("out/saved_map"), "{saved_dir:?}");
+    assert_eq!(status_of(addr)["server"]["save_dir"], body["dir"]);
+    let map = botlab::mapping::map_io::read_any_map(&saved_dir.join("map.map")).unwrap();
+    let ros = botlab::mapping::ros_map::read_pgm_yaml(&saved_dir.join("map.yaml")).unwrap();
+    assert_eq!(map.geometry.width, ros.geometry.width);
+    assert!(map.cells.iter().any(|&c| c > 0), "no wall in the saved map");
+    stop.store(true, std::sync::atomic::Ordering::Release);
+    run.join().unwrap();
 }
