@@ -30,7 +30,8 @@ pub struct StackConfig {
     /// A*. Default: wall cost on, and a clearance `robot_radius_m` of 0.15 m: the
     /// MBot's 0.1 m plus 0.05 m for localization and tracking error, since simplified
     /// paths run straight along the edge of the allowed region (the course's A* test
-    /// judges at 0.1 m and `botlab astar-test` uses that).
+    /// judges at 0.1 m and `botlab astar-test` uses that); where no path exists at
+    /// that, an escape clearance `escape_radius_m` of 0.12 m.
     pub planning: AstarConfig,
     /// Frontier exploration.
     pub exploration: ExplorationConfig,
@@ -45,6 +46,7 @@ impl Default for StackConfig {
             controller: RtrConfig::default(),
             planning: AstarConfig {
                 robot_radius_m: 0.15,
+                escape_radius_m: Some(0.12),
                 ..AstarConfig::default()
             },
             exploration: ExplorationConfig::default(),

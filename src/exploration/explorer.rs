@@ -248,6 +248,17 @@ fn known_near(map: &OccupancyGrid, p: (f64, f64), radius_m: f64) -> usize {
     n
 }
 
+/// Where a search for goals starts: the robot's position, or the nearest cell clear
+/// under `astar` when a wall just mapped beside it makes its own cell too tight (where
+/// the planner starts too).
+fn robot_start(distances: &ObstacleDistanceGrid, pose: &Pose2, astar: &AstarConfig) -> (f64, f64) {
+    let robot = (pose.x, pose.y);
+    match distances.nearest_traversable(robot, astar.robot_radius_m, START_SEARCH_M) {
+        Some(c) => distances.geometry().center_of(c),
+        None => robot,
+    }
+}
+
 impl Explorer {
     /// An explorer that returns to `home`.
     pub fn new(home: Pose2) -> Self {
@@ -387,28 +398,7 @@ impl Explorer {
             known_near(map, f.goal, cfg.retry_radius_m)
                 < f.known_near + cfg.retry_new_cells as usize
         });
-        let mut robot = (progress.pose.x, progress.pose.y);
-        if let Some(c) = distances.nearest_traversable(robot, astar.robot_radius_m, START_SEARCH_M)
-        {
-            robot = distances.geometry().center_of(c);
-        }
         let points: Vec<(f64, f64)> = self.failed.iter().map(|f| f.goal).collect();
-        let goals = match frontier_goals(
-            distances,
-            &self.frontiers,
-            robot,
-            astar,
-            &cfg.frontier,
-            &points,
-        ) {
-            Ok(g) => g,
-            // The robot's own cell looks blocked (a wall just mapped beside it): try
-            // again next tick, when the estimate or the map has moved on.
-            Err(NoTarget::RobotOffGrid | NoTarget::RobotNotTraversable) => {
-                return Decision::Continue;
-            }
-            Err(NoTarget::NoFrontiers | NoTarget::NoneReachable) => Vec::new(),
-        };
         let near = cfg.frontier.reach_radius_m + cfg.frontier.blacklist_radius_m;
         let g = *distances.geometry();
         let given_up = |f: &Frontier| {
@@ -422,20 +412,47 @@ impl Explorer {
                 .count();
             tries >= cfg.attempts_per_frontier as usize
         };
-        let frontiers = &self.frontiers;
-        if let Some(t) = cheapest(&g, &goals, |fi| given_up(&frontiers[fi])) {
-            // Keep driving when the choice did not change (no replan, no stop-and-turn).
-            let same = self.target.is_some_and(|old| old.goal == t.goal)
-                && !progress.arrived
-                && progress.plan_failure.is_none();
-            self.target = Some(t);
-            if same {
-                return Decision::Continue;
+        // At the planner's clearance first, then at its escape clearance, with which the
+        // planner plans when none exists at the first (a doorway whose jambs mapped a
+        // cell thick): what the planner can reach either way is reachable.
+        let mut robot_blocked = true;
+        let mut reach = *astar;
+        for a in std::iter::once(*astar).chain(astar.escape()) {
+            reach = a;
+            let robot = robot_start(distances, &progress.pose, &a);
+            let goals = match frontier_goals(
+                distances,
+                &self.frontiers,
+                robot,
+                &a,
+                &cfg.frontier,
+                &points,
+            ) {
+                Ok(g) => g,
+                Err(NoTarget::RobotOffGrid | NoTarget::RobotNotTraversable) => continue,
+                Err(NoTarget::NoFrontiers | NoTarget::NoneReachable) => Vec::new(),
+            };
+            robot_blocked = false;
+            let frontiers = &self.frontiers;
+            if let Some(t) = cheapest(&g, &goals, |fi| given_up(&frontiers[fi])) {
+                // Keep driving when the choice did not change (no replan, no stop-and-turn).
+                let same = self.target.is_some_and(|old| old.goal == t.goal)
+                    && !progress.arrived
+                    && progress.plan_failure.is_none();
+                self.target = Some(t);
+                if same {
+                    return Decision::Continue;
+                }
+                self.targets_chosen += 1;
+                self.looked_around = false;
+                self.watch = StallWatch::new(progress.time_s);
+                return Decision::GoTo(t.goal, None);
             }
-            self.targets_chosen += 1;
-            self.looked_around = false;
-            self.watch = StallWatch::new(progress.time_s);
-            return Decision::GoTo(t.goal, None);
+        }
+        // The robot's own cell looks blocked (a wall just mapped beside it): try again
+        // next tick, when the estimate or the map has moved on.
+        if robot_blocked {
+            return Decision::Continue;
         }
         // Nothing left to try, but frontiers remain: turn round once where the robot
         // stands before giving up (a map of a few scans, or one seen from a single
@@ -448,9 +465,16 @@ impl Explorer {
             return Decision::GoTo((progress.pose.x, progress.pose.y), Some(back));
         }
         // Nothing left to try: which frontiers remain, and could the planner reach them?
-        let reachable =
-            frontier_goals(distances, &self.frontiers, robot, astar, &cfg.frontier, &[])
-                .unwrap_or_else(|_| vec![None; self.frontiers.len()]);
+        let robot = robot_start(distances, &progress.pose, &reach);
+        let reachable = frontier_goals(
+            distances,
+            &self.frontiers,
+            robot,
+            &reach,
+            &cfg.frontier,
+            &[],
+        )
+        .unwrap_or_else(|_| vec![None; self.frontiers.len()]);
         self.given_up = (self.frontiers.iter().zip(&reachable))
             .map(|(f, r)| LeftFrontier {
                 centroid: f.centroid,
@@ -494,6 +518,45 @@ mod tests {
 
     fn progress(t: f64, arrived: bool, failed: bool) -> Progress {
         at(t, 0.3, arrived, failed)
+    }
+
+    #[test]
+    fn a_frontier_behind_a_doorway_tight_for_the_clearance_is_reached_by_the_escape() {
+        // Arrange: 2 m x 1 m, a wall at x = 0.5 m with a 5-cell (0.25 m) doorway, known
+        // free up to x = 1 m, unknown beyond; the doorway passes 0.12 m but not 0.15 m.
+        let rows = room_rows(40, 20, |x, y| match x {
+            10 if !(8..13).contains(&y) => '#',
+            x if x < 20 => '.',
+            _ => '?',
+        });
+        let map = grid_from_rows(&rows, (0.0, 0.0));
+        let d = ObstacleDistanceGrid::new(&map);
+        let cfg = ExplorationConfig::default();
+        let tight = AstarConfig {
+            robot_radius_m: 0.15,
+            ..AstarConfig::default()
+        };
+        let escape = AstarConfig {
+            escape_radius_m: Some(0.12),
+            ..tight
+        };
+        for (astar, reaches) in [(tight, false), (escape, true)] {
+            let mut e = Explorer::new(Pose2::new(0.25, 0.5, 0.0));
+            e.step(&map, &d, &at(0.0, 0.25, false, false), &astar, &cfg);
+            // Act: the first choice after the wait.
+            let decision = e.step(&map, &d, &at(1.0, 0.25, false, false), &astar, &cfg);
+            // Assert: without the escape it can only look round where it stands; with
+            // it, it heads through the doorway for the frontier at x = 1 m.
+            match decision {
+                Decision::GoTo(goal, None) => {
+                    assert!(reaches && goal.0 > 0.6, "{goal:?}");
+                }
+                Decision::GoTo(goal, Some(_)) => {
+                    assert!(!reaches && (goal.0 - 0.25).abs() < 1e-9, "{goal:?}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]

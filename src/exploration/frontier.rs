@@ -328,6 +328,7 @@ mod tests {
         let astar = AstarConfig {
             robot_radius_m: 0.05,
             wall_cost: None,
+            escape_radius_m: None,
         };
         (
             ObstacleDistanceGrid::new(&grid),

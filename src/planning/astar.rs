@@ -29,6 +29,13 @@ pub struct AstarConfig {
     /// Cost of passing close to walls; `None` gives exact shortest paths. Default on
     /// ([`WallCostConfig::default`]).
     pub wall_cost: Option<WallCostConfig>,
+    /// The stack's planner (`Plan` stage) plans again with this smaller clearance when
+    /// none exists at `robot_radius_m`: a robot that the newly mapped jambs of a doorway
+    /// shut in (walls map up to a cell thick on the faces the lidar sees) can still get
+    /// out the way it came. `None` never relaxes. At most `robot_radius_m`; plain
+    /// [`AstarPlanner::plan`] ignores it. Default `None` (the stack sets 0.12 m: the
+    /// MBot's 0.1 m plus 0.02 m).
+    pub escape_radius_m: Option<f64>,
 }
 
 impl Default for AstarConfig {
@@ -36,6 +43,7 @@ impl Default for AstarConfig {
         Self {
             robot_radius_m: 0.1,
             wall_cost: Some(WallCostConfig::default()),
+            escape_radius_m: None,
         }
     }
 }
@@ -46,6 +54,14 @@ impl AstarConfig {
         if !(self.robot_radius_m >= 0.0 && self.robot_radius_m.is_finite()) {
             return Err("robot_radius_m must be finite and >= 0".into());
         }
+        if let Some(r) = self.escape_radius_m
+            && !(r > 0.0 && r <= self.robot_radius_m)
+        {
+            return Err(format!(
+                "escape_radius_m must be > 0 and at most robot_radius_m ({}), got {r}",
+                self.robot_radius_m
+            ));
+        }
         if let Some(w) = &self.wall_cost {
             if !(w.weight >= 0.0 && w.weight.is_finite()) {
                 return Err("wall_cost.weight must be finite and >= 0".into());
@@ -55,6 +71,19 @@ impl AstarConfig {
             }
         }
         Ok(())
+    }
+}
+
+impl AstarConfig {
+    /// The configuration to plan again with when no path exists under `self`: the
+    /// escape clearance, when one is set below the robot radius.
+    pub fn escape(&self) -> Option<Self> {
+        let r = self.escape_radius_m?;
+        (r < self.robot_radius_m).then_some(Self {
+            robot_radius_m: r,
+            escape_radius_m: None,
+            ..*self
+        })
     }
 }
 
@@ -215,6 +244,7 @@ mod tests {
         AstarConfig {
             robot_radius_m: radius,
             wall_cost: None,
+            escape_radius_m: None,
         }
     }
 
@@ -292,6 +322,7 @@ mod tests {
         let cfg = AstarConfig {
             robot_radius_m: 0.05,
             wall_cost: Some(WallCostConfig::default()),
+            escape_radius_m: None,
         };
         let middle = plan(&grid, a, b, &cfg).unwrap();
         let top = middle.cells.iter().map(|c| c.y).max().unwrap();
@@ -338,10 +369,40 @@ mod tests {
         assert!(
             AstarConfig {
                 robot_radius_m: 0.1,
-                wall_cost: Some(w)
+                wall_cost: Some(w),
+                escape_radius_m: None,
             }
             .validate()
             .is_err()
         );
+        let escape = |r| AstarConfig {
+            robot_radius_m: 0.15,
+            escape_radius_m: Some(r),
+            ..AstarConfig::default()
+        };
+        assert!(escape(0.12).validate().is_ok());
+        assert!(escape(0.2).validate().is_err());
+        assert!(escape(0.0).validate().is_err());
+    }
+
+    #[test]
+    fn escape_relaxes_only_below_the_radius() {
+        // Arrange: 0.15 m with an escape clearance of 0.12 m, and one equal to the radius.
+        let cfg = AstarConfig {
+            robot_radius_m: 0.15,
+            escape_radius_m: Some(0.12),
+            ..AstarConfig::default()
+        };
+        let same = AstarConfig {
+            escape_radius_m: Some(0.15),
+            ..cfg
+        };
+        // Act / Assert: the escape plans at 0.12 m and does not escape again; an escape
+        // no smaller than the radius, or none, gives nothing to retry with.
+        let e = cfg.escape().unwrap();
+        assert_eq!((e.robot_radius_m, e.escape_radius_m), (0.12, None));
+        assert_eq!(e.wall_cost, cfg.wall_cost);
+        assert_eq!(same.escape(), None);
+        assert_eq!(exact(0.1).escape(), None);
     }
 }

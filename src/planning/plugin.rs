@@ -6,7 +6,7 @@ use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
 
 use super::astar::AstarConfig;
-use super::astar::{AstarPlanner, NoPathReason};
+use super::astar::{AstarPlanner, NoPath, NoPathReason, Path};
 use super::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
 use super::simplify::{path_is_clear, simplify};
 use crate::control::Waypoint;
@@ -117,22 +117,30 @@ fn plan_astar(
     }
     let plan = &mut *plan;
     let robot = (estimate.pose_now.x, estimate.pose_now.y);
-    // A robot whose cell a newly mapped wall made too tight starts from the nearest
-    // clear cell (and drives there first).
-    let g = *distances.grid.geometry();
-    let start = match distances
-        .grid
-        .nearest_traversable(robot, radius, START_SEARCH_M)
-    {
-        Some(c) if c != g.cell_of(robot.0, robot.1) => g.center_of(c),
-        _ => robot,
-    };
     plan.plans += 1;
-    match plan
-        .planner
-        .plan(&distances.grid, start, (goal.x, goal.y), &config.0)
+    let goal_xy = (goal.x, goal.y);
+    let mut found = plan_from(
+        &mut plan.planner,
+        &distances.grid,
+        robot,
+        goal_xy,
+        &config.0,
+    );
+    // No path at the clearance: the jambs of a doorway just mapped may have shut the
+    // robot in; plan again with the escape clearance (see `AstarConfig::escape_radius_m`).
+    if let (Err(e), Some(escape)) = (&found, config.0.escape())
+        && matches!(
+            e.reason,
+            NoPathReason::StartBlocked | NoPathReason::Unreachable
+        )
     {
-        Ok(path) => {
+        let again = plan_from(&mut plan.planner, &distances.grid, robot, goal_xy, &escape);
+        if again.is_ok() {
+            found = again;
+        }
+    }
+    match found {
+        Ok((path, start, radius)) => {
             plan.path = simplify(&distances.grid, radius, &path);
             if start != robot {
                 plan.path.insert(0, robot);
@@ -157,6 +165,26 @@ fn plan_astar(
             plan.status = PlanStatus::Failed(e.reason);
         }
     }
+}
+
+/// Plans from the robot at `robot` to `goal` under `cfg`; a robot whose cell a newly
+/// mapped wall made too tight starts from the nearest clear cell (and drives there
+/// first). Gives the path, the start used and the clearance.
+fn plan_from(
+    planner: &mut AstarPlanner,
+    grid: &ObstacleDistanceGrid,
+    robot: (f64, f64),
+    goal: (f64, f64),
+    cfg: &AstarConfig,
+) -> Result<(Path, (f64, f64), f64), NoPath> {
+    let radius = cfg.robot_radius_m;
+    let g = *grid.geometry();
+    let start = match grid.nearest_traversable(robot, radius, START_SEARCH_M) {
+        Some(c) if c != g.cell_of(robot.0, robot.1) => g.center_of(c),
+        _ => robot,
+    };
+    let path = planner.plan(grid, start, goal, cfg)?;
+    Ok((path, start, radius))
 }
 
 /// The planning plugin.

@@ -196,6 +196,7 @@ mod tests {
         let cfg = AstarConfig {
             robot_radius_m: R,
             wall_cost: None,
+            escape_radius_m: None,
         };
         let (s, t) = (grid.geometry().center_of(a), grid.geometry().center_of(b));
         let path = plan(grid, s, t, &cfg).unwrap();

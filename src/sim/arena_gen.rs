@@ -533,6 +533,7 @@ mod tests {
             let astar = AstarConfig {
                 robot_radius_m: 0.15,
                 wall_cost: None,
+                escape_radius_m: None,
             };
             assert!(
                 planner.explore_from(&d, (a.start.x, a.start.y), &astar),
