@@ -7,6 +7,7 @@ use super::kld::KldConfig;
 use super::motion_model::ActionModelConfig;
 use super::recovery::RecoveryConfig;
 use super::resample::ResamplePolicy;
+use super::scan_match::Refinement;
 use super::sensor_model::{LikelihoodKernel, SensorModelConfig};
 
 /// The most particles a configuration may ask for (about 160 times what two cores
@@ -40,6 +41,10 @@ pub struct FilterConfig {
     pub recovery: RecoveryConfig,
     /// Adaptive particle count (KLD sampling). Default off.
     pub kld: KldConfig,
+    /// Refine the estimate by matching the scan to the map (`scan_match.rs`; the map is
+    /// then built at the refined pose and the particles follow it), or `Off`. Default
+    /// `Off`.
+    pub refine: Refinement,
 }
 
 impl Default for FilterConfig {
@@ -55,6 +60,7 @@ impl Default for FilterConfig {
             deskew: true,
             recovery: RecoveryConfig::default(),
             kld: KldConfig::default(),
+            refine: Refinement::default(),
         }
     }
 }
@@ -104,6 +110,10 @@ impl FilterConfig {
         self.recovery
             .validate()
             .map_err(|e| format!("filter.recovery.{e}"))?;
+        if let Refinement::ScanToMap(m) = &self.refine {
+            m.validate()
+                .map_err(|e| format!("filter.refine.ScanToMap.{e}"))?;
+        }
         self.kld.validate().map_err(|e| format!("filter.kld.{e}"))
     }
 }

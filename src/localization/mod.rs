@@ -11,7 +11,9 @@ pub mod particles;
 pub mod plugin;
 pub mod quality;
 pub mod recovery;
+mod refine;
 pub mod resample;
+pub mod scan_match;
 pub mod sensor_model;
 
 pub use kld::KldConfig;
@@ -19,4 +21,5 @@ pub use motion_model::ActionModelConfig;
 pub use particles::Particles;
 pub use recovery::RecoveryConfig;
 pub use resample::ResamplePolicy;
+pub use scan_match::{Refinement, ScanMatchConfig};
 pub use sensor_model::{SensorModel, SensorModelConfig};

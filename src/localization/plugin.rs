@@ -8,7 +8,8 @@
 //! `Tracking` once converged, `Lost` when the scans stop fitting, and injects random
 //! particles at resampling by augmented MCL. Particles injected this tick are left out
 //! of this tick's estimate (they have not been weighed yet). With KLD sampling on, each
-//! resampling chooses the particle count (`kld.rs`).
+//! resampling chooses the particle count (`kld.rs`). With `refine` on, the estimate is
+//! then matched to the map (`refine.rs`, `scan_match.rs`).
 
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
@@ -23,6 +24,7 @@ pub use super::quality::FilterQuality;
 use super::quality::log_per_beam_likelihood;
 use super::recovery::roughen;
 use super::resample::{low_variance_indices, resample_to};
+use super::scan_match::DistanceField;
 use super::sensor_model::{SensorModel, apply_log_likelihoods, log_likelihoods_with};
 use crate::core::rng::stream;
 use crate::core::schedule::{RobotSystems, Tick};
@@ -69,6 +71,26 @@ pub struct FilterState {
     log_l: Vec<f64>,
     indices: Vec<usize>,
     scratch: Particles,
+}
+
+impl FilterState {
+    /// The likelihood field's distance grid, when it is built for map `version`.
+    pub(super) fn field_distances(&self, version: u64) -> Option<DistanceField<'_>> {
+        match &self.model {
+            Some((
+                v,
+                SensorModel::LikelihoodField {
+                    geometry,
+                    distance_m,
+                    ..
+                },
+            )) if *v == version => Some(DistanceField {
+                geometry,
+                distance_m,
+            }),
+            _ => None,
+        }
+    }
 }
 
 /// The filter's confidence: augmented MCL's averages, the lost state machine and the
@@ -397,7 +419,9 @@ impl Plugin for LocalizationPlugin {
                     likelihood.in_set(RobotSystems::Weigh),
                     resample.in_set(RobotSystems::Resample),
                     judge_confidence.in_set(RobotSystems::Confidence),
-                    estimate_pose.in_set(RobotSystems::Estimate),
+                    (estimate_pose, super::refine::refine_estimate)
+                        .chain()
+                        .in_set(RobotSystems::Estimate),
                 ),
             );
     }
