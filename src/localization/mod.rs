@@ -12,8 +12,10 @@ pub mod particles;
 pub mod plugin;
 pub mod quality;
 pub mod recovery;
+mod refine;
 pub mod report_model;
 pub mod resample;
+pub mod scan_match;
 pub mod sensor_model;
 
 pub use kld::KldConfig;
@@ -21,4 +23,5 @@ pub use motion_model::ActionModelConfig;
 pub use particles::Particles;
 pub use recovery::RecoveryConfig;
 pub use resample::ResamplePolicy;
+pub use scan_match::{Refinement, ScanMatchConfig};
 pub use sensor_model::{SensorModel, SensorModelConfig};
