@@ -11,6 +11,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use wide::f32x8;
+
 use super::field_kernel::LikelihoodKernel;
 use crate::mapping::GridGeometry;
 use crate::mapping::ray_lanes::RAY_LANES;
@@ -44,6 +46,7 @@ pub(super) fn report_log_likelihood(
     config: &ReportModelConfig,
     [x, y, s, c]: [f64; 4],
     beams: &[[f32; 6]],
+    columns: &[[[f32; RAY_LANES]; 6]],
     kernel: LikelihoodKernel,
 ) -> f64 {
     let inv = 1.0 / g.meters_per_cell;
@@ -67,14 +70,26 @@ pub(super) fn report_log_likelihood(
     // Whole groups by the kernel, the rest one ray at a time; terms in beam order.
     let whole = match kernel {
         LikelihoodKernel::Simd => {
-            let mut groups = beams.chunks_exact(RAY_LANES);
-            for g in &mut groups {
-                let casts = marcher.cast_lanes(&std::array::from_fn(|k| ray(&g[k])));
-                for (cast, b) in casts.into_iter().zip(g) {
-                    score += term(cast, b);
+            // The same f32 operations as `ray` and `term`, eight beams a column.
+            let v = f32x8::splat;
+            let (u0, v0, c, s, min_error) = (v(u0), v(v0), v(c), v(s), v(min_error));
+            for (k, [ox, oy, bc, bs, range, max]) in columns.iter().enumerate() {
+                let f = |a: &[f32; RAY_LANES]| f32x8::from_array(*a);
+                let (ox, oy, bc, bs) = (f(ox), f(oy), f(bc), f(bs));
+                let cast = marcher.cast_columns(
+                    u0 + c * ox - s * oy,
+                    v0 + s * ox + c * oy,
+                    c * bc - s * bs,
+                    s * bc + c * bs,
+                    f(max),
+                );
+                let terms = (f32x8::ONE / (cast - f(range)).abs().max(min_error)).to_array();
+                let n = (beams.len() - k * RAY_LANES).min(RAY_LANES);
+                for t in &terms[..n] {
+                    score += t;
                 }
             }
-            beams.len() - groups.remainder().len()
+            beams.len()
         }
         LikelihoodKernel::Scalar => {
             let mut groups = beams.chunks_exact(IN_FLIGHT);
@@ -94,6 +109,18 @@ pub(super) fn report_log_likelihood(
     // Errors were measured in cells: each term is `res` times its value in
     // metres (a common factor that normalisation would remove anyway).
     ((score as f64) * inv).max(f64::MIN_POSITIVE).ln()
+}
+
+/// The beams `[ox, oy, cos, sin, range, max]` in columns of [`RAY_LANES`] for the lanes
+/// kernel, once per scan; the last column is padded with beams that start off the grid
+/// (NaN), which end at once and whose terms are not added.
+pub(super) fn beam_columns(beams: &[[f32; 6]]) -> Vec<[[f32; RAY_LANES]; 6]> {
+    beams
+        .chunks(RAY_LANES)
+        .map(|g| {
+            std::array::from_fn(|j| std::array::from_fn(|l| g.get(l).map_or(f32::NAN, |b| b[j])))
+        })
+        .collect()
 }
 
 /// Rays the scalar kernel keeps in flight, one step of each in turn.

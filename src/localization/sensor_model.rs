@@ -24,9 +24,10 @@ use super::field_kernel::Field;
 pub use super::field_kernel::{LANES, LikelihoodKernel};
 use super::particles::Particles;
 pub use super::report_model::ReportModelConfig;
-use super::report_model::report_log_likelihood;
+use super::report_model::{beam_columns, report_log_likelihood};
 use crate::core::rng::CHUNK;
 use crate::mapping::distance_grid::distance_transform;
+use crate::mapping::ray_lanes::RAY_LANES;
 use crate::mapping::ray_march::RayMarcher;
 use crate::mapping::{GridGeometry, OccupancyGrid};
 use crate::sensor::scan_points::ScanPoints;
@@ -160,8 +161,9 @@ pub enum PreparedScan {
     Field(Vec<[f32; 2]>),
     /// Per beam, in cell units: origin `(ox, oy)` and unit direction `(cos, sin)` in the
     /// robot frame, the measured range, and the cast's limit (twice the range, at least
-    /// 2 m, plus 1 m: far enough that a beam past its wall still scores near 0).
-    Report(Vec<[f32; 6]>),
+    /// 2 m, plus 1 m: far enough that a beam past its wall still scores near 0); and the
+    /// same in columns of eight for the lanes kernel.
+    Report(Vec<[f32; 6]>, Vec<[[f32; RAY_LANES]; 6]>),
 }
 
 impl SensorModel {
@@ -229,22 +231,22 @@ impl SensorModel {
             }
             Self::Report { geometry: g, .. } => {
                 let inv = 1.0 / g.meters_per_cell;
-                PreparedScan::Report(
-                    (0..scan.len())
-                        .map(|i| {
-                            let (s, c) = scan.angle[i].sin_cos();
-                            let max = scan.range[i].max(1.0) * 2.0 + 1.0;
-                            [
-                                (scan.origin_x[i] * inv) as f32,
-                                (scan.origin_y[i] * inv) as f32,
-                                c as f32,
-                                s as f32,
-                                (scan.range[i] * inv) as f32,
-                                (max * inv) as f32,
-                            ]
-                        })
-                        .collect(),
-                )
+                let beams: Vec<[f32; 6]> = (0..scan.len())
+                    .map(|i| {
+                        let (s, c) = scan.angle[i].sin_cos();
+                        let max = scan.range[i].max(1.0) * 2.0 + 1.0;
+                        [
+                            (scan.origin_x[i] * inv) as f32,
+                            (scan.origin_y[i] * inv) as f32,
+                            c as f32,
+                            s as f32,
+                            (scan.range[i] * inv) as f32,
+                            (max * inv) as f32,
+                        ]
+                    })
+                    .collect();
+                let columns = beam_columns(&beams);
+                PreparedScan::Report(beams, columns)
             }
         }
     }
@@ -278,8 +280,16 @@ impl SensorModel {
                     marcher,
                     config,
                 },
-                PreparedScan::Report(beams),
-            ) => report_log_likelihood(geometry, marcher, config, [x, y, s, c], beams, kernel),
+                PreparedScan::Report(beams, columns),
+            ) => report_log_likelihood(
+                geometry,
+                marcher,
+                config,
+                [x, y, s, c],
+                beams,
+                columns,
+                kernel,
+            ),
             _ => unreachable!("a scan prepared for another sensor model"),
         }
     }

@@ -24,15 +24,21 @@ impl RayMarcher {
     /// [`Self::cast`] of [`RAY_LANES`] rays `[u, v, dx, dy, max]` at once, the same
     /// results to the bit (see the module doc).
     pub fn cast_lanes(&self, rays: &[[f32; 5]; RAY_LANES]) -> [f32; RAY_LANES] {
+        let col = |k: usize| f32x8::from_array(from_fn(|l| rays[l][k]));
+        self.cast_columns(col(0), col(1), col(2), col(3), col(4))
+            .to_array()
+    }
+
+    /// [`Self::cast_lanes`] with the rays given by their columns: lane `l` is the ray
+    /// `[u[l], v[l], dx[l], dy[l], max[l]]`. A lane whose start is off the grid (or NaN)
+    /// ends at once with its `max`, which makes such lanes padding.
+    pub fn cast_columns(&self, u: f32x8, v: f32x8, dx: f32x8, dy: f32x8, max: f32x8) -> f32x8 {
         if self.skip.len() >= 1 << 24 {
             // Cell indices past f32's whole numbers (a 4096 x 4096 grid): one at a time.
-            return from_fn(|l| {
-                let [u, v, dx, dy, max] = rays[l];
-                self.cast(u, v, dx, dy, max)
-            });
+            let a = |x: f32x8| x.to_array();
+            let (u, v, dx, dy, max) = (a(u), a(v), a(dx), a(dy), a(max));
+            return f32x8::from_array(from_fn(|l| self.cast(u[l], v[l], dx[l], dy[l], max[l])));
         }
-        let col = |k: usize| f32x8::from_array(from_fn(|l| rays[l][k]));
-        let (u, v, dx, dy, max) = (col(0), col(1), col(2), col(3), col(4));
         let zero = f32x8::ZERO;
         let one = f32x8::ONE;
         let inf = f32x8::splat(f32::INFINITY);
@@ -91,7 +97,7 @@ impl RayMarcher {
             t = next_t;
             (tx, ty) = boundaries(cx, cy);
         }
-        out.to_array()
+        out
     }
 }
 
