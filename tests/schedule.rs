@@ -199,8 +199,10 @@ fn tick_schedule_check_rejects_an_unordered_writer() {
         let Err(error) = build_schedule(&mut app) else {
             panic!("{source:?}: the ambiguity went unnoticed");
         };
+        // It conflicts with each of the stage's two writers of the estimate (the
+        // weighed mean and its scan-to-map refinement, chained after it): two pairs.
         assert!(
-            error.contains("1 pairs of systems with conflicting data access"),
+            error.contains("2 pairs of systems with conflicting data access"),
             "{source:?}: {error}"
         );
     }
