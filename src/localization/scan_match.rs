@@ -305,7 +305,7 @@ mod tests {
             geometry: &g,
             distance_m: &d,
         };
-        let (truth, ends) = scan_at_truth(&g, &d);
+        let (_truth, ends) = scan_at_truth(&g, &d);
         let start = Pose2::new(0.83, 0.9, 0.3);
         let strict = ScanMatchConfig {
             max_correction_m: 0.01,
