@@ -203,15 +203,16 @@ pub fn peak_memory_mib() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
-/// [`sweep`] of two paths at once, count by count, path 0 then path 1 (`time(path, n)`),
-/// each until its step takes over 150 ms or `cap` is reached.
-fn sweep_pair(
-    names: [&str; 2],
+/// Doubles the count from `first` until a step takes over 150 ms or `cap` is reached,
+/// for `K` paths at once: count by count, path 0 first (`time(path, n)`), each path
+/// stopping on its own, so that paths measured together share the machine's load.
+fn sweep_paths<const K: usize>(
+    names: [&str; K],
     first: usize,
     cap: usize,
     threads: usize,
     mut time: impl FnMut(usize, usize) -> (f64, f64),
-) -> [Sweep; 2] {
+) -> [Sweep; K] {
     let mut out = names.map(|name| Sweep {
         name: name.to_string(),
         samples: Vec::new(),
@@ -242,7 +243,7 @@ fn sweep_pair(
     out
 }
 
-/// Doubles the count from `first` until a step takes over 150 ms or `cap` is reached.
+/// [`sweep_paths`] of one path.
 fn sweep(
     name: &str,
     first: usize,
@@ -250,26 +251,7 @@ fn sweep(
     threads: usize,
     mut time: impl FnMut(usize) -> (f64, f64),
 ) -> Sweep {
-    let mut s = Sweep {
-        name: name.to_string(),
-        samples: Vec::new(),
-        beams: 0.0,
-        threads,
-    };
-    let mut n = first;
-    while n <= cap {
-        let (ms, beams) = time(n);
-        s.beams = beams;
-        s.samples.push(Sample {
-            particles: n,
-            median_ms: ms,
-        });
-        eprintln!("  {name}: {n} particles: median {ms:.2} ms");
-        if ms > 150.0 {
-            break;
-        }
-        n *= 2;
-    }
+    let [s] = sweep_paths([name], first, cap, threads, |_, n| time(n));
     s
 }
 
@@ -317,7 +299,7 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
         likelihood_kernel: LikelihoodKernel::Scalar,
         ..f
     };
-    let [prod, scalar_prod] = sweep_pair(
+    let [prod, scalar_prod] = sweep_paths(
         ["production", "production, scalar"],
         if quick { 4_000 } else { 1_000 },
         cap,
@@ -327,7 +309,7 @@ pub fn bench_particles(log: &Path, quick: bool) -> Result<()> {
             time_production(&stream, f, n, scans)
         },
     );
-    let [report_prod, report_scalar] = sweep_pair(
+    let [report_prod, report_scalar] = sweep_paths(
         ["report model, production path", "report model, scalar"],
         if quick { 1_000 } else { 500 },
         cap,
