@@ -46,7 +46,15 @@ pub struct LikelihoodFieldConfig {
     pub z_rand: f64,
     /// Distances are cut here, m; beyond it every endpoint scores the floor. Default 0.5.
     pub max_distance_m: f64,
-    /// Cells with log odds above this count as obstacles. Default 0.
+    /// Cells with log odds above this count as obstacles. Default 3, one hit's worth
+    /// (`hit_log_odds`): in SLAM a cell that a single scan's endpoints marked, at a pose
+    /// that may be a little off, is not yet a wall the next scans are matched to; a
+    /// second hit confirms it. Matched to its own fresh marks the estimate lags a turn
+    /// and the map rotates with it (measured on the generated arenas: 0.8° off after the
+    /// first turn in place). On a saved map the cells at 1-3 are mostly stray single
+    /// hits; leaving them out, localization on the drive-square log's staff map measured
+    /// 0.0371 m mean error against 0.0402 m. With scans seconds apart (the Intel lab) a
+    /// wall ahead is seen once before it must be matched: set it to 0 there.
     pub occupied_threshold: i8,
     /// Each beam's log likelihood is multiplied by this (a temperature): neighbouring
     /// beams of one scan err together, so 1 (independent beams) overstates what a scan
@@ -61,7 +69,7 @@ impl Default for LikelihoodFieldConfig {
             z_hit: 0.9,
             z_rand: 0.1,
             max_distance_m: 0.5,
-            occupied_threshold: 0,
+            occupied_threshold: 3,
             beam_weight: 1.0,
         }
     }

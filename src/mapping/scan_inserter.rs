@@ -4,13 +4,16 @@
 //!
 //! For a beam from the sensor at `p` along world angle `a` with range `r`:
 //! `end = p + min(r, max_range) * (cos a, sin a)`; every cell of Bresenham's line from
-//! `cell(p)` up to, not including, `cell(end)` gets `l -= miss`, and `cell(end)` gets
+//! `cell(p)` up to, not including, the end cell gets `l -= miss`, and the end cell gets
 //! `l += hit` when `r < max_range` (a beam cut at the maximum range saw nothing there).
+//! The end cell of a hit is `cell(p + (r + depth) * (cos a, sin a))`, `depth` a little
+//! past the surface (`hit_depth_m`), so that range noise does not mark free cells in
+//! front of walls whose faces lie on cell boundaries.
 
 use serde::{Deserialize, Serialize};
 
 use super::bresenham::walk_line;
-use super::grid::OccupancyGrid;
+use super::grid::{Cell, GridGeometry, OccupancyGrid};
 use super::log_odds::add_saturating;
 use crate::geometry::Pose2;
 use crate::sensor::{Beam, Scan};
@@ -27,6 +30,13 @@ pub struct ScanInsertConfig {
     pub max_range_m: f64,
     /// Beams at or under this range are ignored. Default 0.15 m (the course's cut).
     pub min_range_m: f64,
+    /// A hit is marked this far beyond the measured range, m: the obstacle's material
+    /// lies behind the surface the beam ended on, and a range that noise made a little
+    /// short of a surface lying on a cell face would otherwise mark the free cell in front
+    /// of it, mapping the wall a cell thick toward the robot on every face it sees.
+    /// Default 0.02 m (twice the A1's 1 cm range noise at short range); 0 marks the
+    /// measured endpoint's own cell.
+    pub hit_depth_m: f64,
 }
 
 impl Default for ScanInsertConfig {
@@ -36,6 +46,7 @@ impl Default for ScanInsertConfig {
             miss_log_odds: 1,
             max_range_m: 5.0,
             min_range_m: 0.15,
+            hit_depth_m: 0.02,
         }
     }
 }
@@ -52,12 +63,34 @@ impl ScanInsertConfig {
         if !(self.max_range_m > self.min_range_m && self.min_range_m >= 0.0) {
             return Err("max_range_m must exceed min_range_m >= 0".into());
         }
+        if !(self.hit_depth_m >= 0.0 && self.hit_depth_m < 0.5) {
+            return Err("hit_depth_m must be >= 0 and under 0.5".into());
+        }
         Ok(())
     }
 }
 
+/// The cell a ray from `from` to `to` ends in: `to`'s own for a beam that saw nothing,
+/// and for a hit the cell `hit_depth_m` beyond `to` along the ray (inside the obstacle).
+fn end_cell(
+    g: &GridGeometry,
+    from: (f64, f64),
+    to: (f64, f64),
+    hit: bool,
+    cfg: &ScanInsertConfig,
+) -> Cell {
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = dx.hypot(dy);
+    if !hit || cfg.hit_depth_m == 0.0 || len == 0.0 {
+        return g.cell_of(to.0, to.1);
+    }
+    let k = cfg.hit_depth_m / len;
+    g.cell_of(to.0 + k * dx, to.1 + k * dy)
+}
+
 /// Inserts one ray from world point `from` to world point `to`: misses on the cells
-/// before `to`'s cell, and a hit on it when `hit` (the beam ended on something).
+/// before its end cell, and a hit on it when `hit` (the beam ended on something; the
+/// end cell is then `hit_depth_m` beyond `to`).
 pub fn insert_ray(
     grid: &mut OccupancyGrid,
     from: (f64, f64),
@@ -67,7 +100,7 @@ pub fn insert_ray(
 ) {
     let g = grid.geometry;
     let a = g.cell_of(from.0, from.1);
-    let b = g.cell_of(to.0, to.1);
+    let b = end_cell(&g, from, to, hit, cfg);
     let miss = -cfg.miss_log_odds;
     walk_line(a, b, |c| {
         if c == b {
@@ -135,8 +168,8 @@ impl OncePerScanInserter {
         self.generation += 1;
         let generation = self.generation;
         let stamp = &mut self.stamp;
-        for (_, to, hit) in rays.clone() {
-            if let Some(i) = g.index(g.cell_of(to.0, to.1))
+        for (from, to, hit) in rays.clone() {
+            if let Some(i) = g.index(end_cell(&g, from, to, hit, cfg))
                 && hit
                 && stamp[i] != generation
             {
@@ -145,8 +178,8 @@ impl OncePerScanInserter {
             }
         }
         let miss = -cfg.miss_log_odds;
-        for (from, to, _) in rays {
-            let b = g.cell_of(to.0, to.1);
+        for (from, to, hit) in rays {
+            let b = end_cell(&g, from, to, hit, cfg);
             walk_line(g.cell_of(from.0, from.1), b, |c| {
                 if c != b
                     && let Some(i) = g.index(c)
@@ -212,6 +245,55 @@ mod tests {
         insert_beam(&mut g, &Pose2::new(0.0, 0.0, 0.0), &beam(0.3, 0.0), &cfg);
         assert_eq!(g.get(Cell::new(3, 0)), Some(3));
         assert_eq!(g.get(Cell::new(2, 0)), Some(-1));
+    }
+
+    #[test]
+    fn a_beam_cut_short_of_a_wall_face_by_noise_still_marks_the_wall_cell() {
+        // A wall fills cells x >= 5 (its face on the boundary x = 0.5); from the centre of
+        // (0, 2) noise measures the face 1 cm short, ending in the free cell (4, 2).
+        let p = Pose2::new(0.05, 0.25, 0.0);
+        let short = beam(0.44, 0.0);
+        let mut g = grid();
+        insert_beam(&mut g, &p, &short, &ScanInsertConfig::default());
+        assert_eq!(g.get(Cell::new(4, 2)), Some(-1), "the free cell in front");
+        assert_eq!(g.get(Cell::new(5, 2)), Some(3), "the wall cell");
+        // Without the depth the hit lands in front of the wall.
+        let flat = ScanInsertConfig {
+            hit_depth_m: 0.0,
+            ..Default::default()
+        };
+        let mut g = grid();
+        insert_beam(&mut g, &p, &short, &flat);
+        assert_eq!(
+            (g.get(Cell::new(4, 2)), g.get(Cell::new(5, 2))),
+            (Some(3), Some(0))
+        );
+        // The once-per-scan inserter places it the same way, on a diagonal too.
+        let cfg = ScanInsertConfig::default();
+        // From the centre of (0, 0) to (0.39, 0.39), 1.4 cm short of the corner of (4, 4).
+        let diagonal = beam(0.34 * std::f32::consts::SQRT_2, std::f32::consts::FRAC_PI_4);
+        let from = Pose2::new(0.05, 0.05, 0.0);
+        let mut g = grid();
+        let rays = rays_from(from, &[diagonal], &cfg);
+        OncePerScanInserter::default().insert(&mut g, rays.into_iter(), &cfg);
+        let mut want = grid();
+        insert_beam(&mut want, &from, &diagonal, &cfg);
+        assert_eq!(g, want);
+        assert_eq!(
+            (g.get(Cell::new(3, 3)), g.get(Cell::new(4, 4))),
+            (Some(-1), Some(3))
+        );
+    }
+
+    #[test]
+    fn hit_depth_is_checked_at_load() {
+        for bad in [-0.01, 0.5, f64::NAN] {
+            let cfg = ScanInsertConfig {
+                hit_depth_m: bad,
+                ..Default::default()
+            };
+            assert!(cfg.validate().unwrap_err().contains("hit_depth_m"), "{bad}");
+        }
     }
 
     #[test]
