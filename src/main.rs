@@ -82,6 +82,7 @@ fn main() -> ExitCode {
             size_m,
             rooms,
             out,
+            scenario,
         }) => commands::explore_suite(
             worlds,
             seed,
@@ -92,6 +93,7 @@ fn main() -> ExitCode {
                 ..Default::default()
             },
             out,
+            scenario,
         ),
         Some(Command::Config { plain }) => commands::config(plain),
         Some(Command::AstarTest { dir, repeats }) => commands::astar_test(&dir, repeats),

@@ -153,6 +153,26 @@ fn bad_input_exits_1() {
 }
 
 #[test]
+fn explore_suite_refuses_a_scenario_that_does_not_explore_naming_it() {
+    let dir = common::scratch("exit_codes_suite_scenario");
+    let looper = scenario(&dir, "laps", 1, 10.0);
+    let output = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(["explore-suite", "--worlds", "1", "--out"])
+        .arg(dir.join("out"))
+        .arg("--scenario")
+        .arg(&looper)
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        err.contains("laps.ron") && err.contains("task: Explore"),
+        "{err}"
+    );
+    assert!(!dir.join("out").join("arena_1").exists(), "no arena ran");
+}
+
+#[test]
 fn sigterm_during_a_paced_replay_writes_every_output_marked_partial_and_exits_130() {
     // At real time the 30 s log is still replaying when the signal comes.
     let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");

@@ -86,6 +86,11 @@ pub enum Command {
         /// Output directory: each arena's outputs in DIR/arena_<seed>.
         #[arg(long, default_value = "out/explore_suite")]
         out: PathBuf,
+        /// An exploring scenario whose stack, robot, lidar, odometry noise, duration and
+        /// seed every arena uses (its world and start are replaced; default: the
+        /// embedded scenarios/dungeon_explorer.ron).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
     /// Plans a path on a course .map file and prints it, one `x y` per line (metres),
     /// start first and goal last; exits 2 when there is none, printing why.

@@ -363,12 +363,28 @@ pub fn explore_suite(
     jobs: Option<usize>,
     arena: crate::sim::arena_gen::ArenaConfig,
     out: PathBuf,
+    scenario: Option<PathBuf>,
 ) -> Result<ExitCode> {
+    use crate::control::task::Task;
     use crate::eval::explore_suite::{HEADER, SuiteOptions, run_suite};
     arena
         .validate()
         .map_err(anyhow::Error::msg)
         .context("--size-m / --rooms")?;
+    let base = match &scenario {
+        Some(p) => {
+            let s = Scenario::load(p)?;
+            if s.task != Task::Explore || s.prior_map.is_some() {
+                anyhow::bail!(
+                    "--scenario {}: the suite needs an exploring scenario (task: Explore) \
+                     with no prior_map",
+                    p.display()
+                );
+            }
+            s
+        }
+        None => Scenario::default_scenario(),
+    };
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     eprintln!("{HEADER}  (as runs finish)");
     let report = run_suite(&SuiteOptions {
@@ -376,6 +392,7 @@ pub fn explore_suite(
         seed,
         jobs,
         arena,
+        base,
         out_dir: out.clone(),
         progress: true,
     })?;

@@ -1,7 +1,7 @@
 //! `botlab explore-suite`: the Dungeon Explorer on generated arenas it was never tuned
 //! to. Arena `k` (0-based) of a suite with seed `S` is `arena_gen` with seed `S + k`;
-//! each runs `scenarios/dungeon_explorer.ron` with only the world and the start
-//! changed, its outputs in `DIR/arena_<seed>/`. Runs are spread over `jobs` worker
+//! each runs a base scenario (`scenarios/dungeon_explorer.ron` unless told otherwise)
+//! with only the world and the start changed, its outputs in `DIR/arena_<seed>/`. Runs are spread over `jobs` worker
 //! threads taking the next arena in turn; each run depends only on its arena and the
 //! scenario's seed, and rows are kept in arena order, so the table is the same whatever
 //! `jobs` is (only the wall times differ).
@@ -48,6 +48,9 @@ pub struct SuiteOptions {
     pub jobs: usize,
     /// The arenas' parameters (their seed is replaced).
     pub arena: ArenaConfig,
+    /// The scenario each arena runs with its world and start replaced: its stack, robot,
+    /// lidar, odometry noise, duration and seed (the embedded Dungeon Explorer by default).
+    pub base: Scenario,
     /// Where each arena's outputs go (`DIR/arena_<seed>`).
     pub out_dir: PathBuf,
     /// Print each row as its run ends (to stderr, in finishing order).
@@ -91,10 +94,10 @@ pub struct SuiteReport {
     pub jobs: usize,
 }
 
-/// The scenario of one arena: the Dungeon Explorer's, with the arena's world and start.
-pub fn arena_scenario(arena: &ArenaConfig) -> Result<(Scenario, Arena)> {
+/// The scenario of one arena: `base`, with the arena's world and start.
+pub fn arena_scenario(base: &Scenario, arena: &ArenaConfig) -> Result<(Scenario, Arena)> {
     let generated = generate(arena).map_err(anyhow::Error::msg)?;
-    let mut s = Scenario::default_scenario();
+    let mut s = base.clone();
     s.name = format!("arena_{}", arena.seed);
     s.world = WorldSource::Generated(*arena);
     s.start = generated.start;
@@ -148,7 +151,7 @@ fn run_one(opts: &SuiteOptions, k: usize) -> Result<SuiteRow> {
         seed: opts.seed.wrapping_add(k as u64),
         ..opts.arena
     };
-    let (scenario, generated) = arena_scenario(&arena)?;
+    let (scenario, generated) = arena_scenario(&opts.base, &arena)?;
     let dir = opts.out_dir.join(&scenario.name);
     let metrics = run_scenario(
         &scenario,
