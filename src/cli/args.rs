@@ -65,8 +65,8 @@ pub enum Command {
         live: LiveArgs,
     },
     /// Generates arenas (`sim::arena_gen`), runs the Dungeon Explorer on each (the
-    /// embedded scenario with only the world and start changed) and prints one row per
-    /// arena and a summary; exits 3 when a target of issue 12 is missed.
+    /// embedded scenario, or --scenario FILE, with only the world and start changed) and
+    /// prints one row per arena and a summary; exits 3 when a target of issue 12 is missed.
     ExploreSuite {
         /// Arenas to run.
         #[arg(long, default_value_t = 50, value_parser = at_least_one)]

@@ -12,6 +12,7 @@ use super::live::live_hooks;
 use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
+use crate::localization::sensor_model::SensorModelConfig;
 use crate::mapping::map_io::read_any_map;
 use crate::output::report::{Metrics, RunFacts, Source, collect_metrics, write_metrics};
 use crate::replay::open::{LogOptions, open_log};
@@ -164,6 +165,19 @@ pub fn replay_log(args: ReplayArgs) -> Result<ExitCode> {
     if !chosen && let Some((map, why)) = log.fit_map(&base.map) {
         eprintln!("note: {why}");
         base.map = map;
+    }
+    // Scans seconds apart: a wall ahead is seen by one scan before the next must match
+    // it, so every mapped cell counts (the default waits for a second hit).
+    if !chosen
+        && let Some(dt) = log.median_scan_interval_s()
+        && dt > crate::replay::open::SPARSE_SCAN_S
+        && let SensorModelConfig::LikelihoodField(c) = &mut base.filter.sensor_model
+        && c.occupied_threshold > 0
+    {
+        c.occupied_threshold = 0;
+        eprintln!(
+            "note: scans {dt:.1} s apart: every mapped cell is a wall for the likelihood field (occupied_threshold 0; --stack FILE sets it)"
+        );
     }
     // Odometry botlab made itself has a known noise: the action model matches it.
     if !chosen && args.synthetic_odometry.is_some() {

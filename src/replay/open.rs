@@ -360,6 +360,26 @@ impl OpenedLog {
     }
 }
 
+/// Scans further apart than this, s, are sparse (the Intel lab's, 3 s; the MBot's A1
+/// turns at 5.5-10 Hz).
+pub const SPARSE_SCAN_S: f64 = 0.5;
+
+impl OpenedLog {
+    /// The median time between consecutive scans, s; `None` with fewer than two.
+    pub fn median_scan_interval_s(&self) -> Option<f64> {
+        let mut dt: Vec<f64> = (self.stream.scans.windows(2))
+            .map(|w| w[1].time_s - w[0].time_s)
+            .filter(|d| d.is_finite())
+            .collect();
+        if dt.is_empty() {
+            return None;
+        }
+        let k = dt.len() / 2;
+        let (_, median, _) = dt.select_nth_unstable_by(k, f64::total_cmp);
+        Some(*median)
+    }
+}
+
 /// How close the first odometry and reference poses are when both are in one frame, m.
 const SAME_FRAME_M: f64 = 0.1;
 
