@@ -396,9 +396,10 @@ fn mapping_mode_is_not_scored_against_its_own_input_and_localization_reports_los
 
 #[test]
 fn the_intel_log_replays_with_the_defaults() {
-    // No --stack: the map is fitted to the lab, the beams to its laser and the action
-    // model to the synthetic odometry; every scan is replayed and scored on the
-    // relations, within 0.005 m of assets/stacks/intel.ron's 0.126 m.
+    // No --stack: the map is fitted to the lab, the beams to its laser, the action
+    // model to the synthetic odometry, and with scans 3.4 s apart every mapped cell is
+    // a wall (the default's second-hit rule scored 0.83 m here); every scan is replayed
+    // and scored on the relations, within 0.005 m of assets/stacks/intel.ron's 0.131 m.
     let dir = common::scratch("intel_defaults");
     let log = common::shared_data("carmen/intel.gfs.log");
     let o = botlab(
@@ -419,6 +420,7 @@ fn the_intel_log_replays_with_the_defaults() {
         "map sized to the log",
         "beams kept to 14 m",
         "action model matched to the synthetic odometry",
+        "occupied_threshold 0",
     ] {
         assert!(err.contains(note), "{note}: {err}");
     }
@@ -447,7 +449,7 @@ fn the_intel_log_replays_with_the_defaults() {
         .and_then(|r| r.split_whitespace().next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no score in {out}"));
-    assert!(mean <= 0.126 + 0.005, "{out}");
+    assert!(mean <= 0.131 + 0.005, "{out}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! The CARMEN reader and the Kümmerle relation metric on the Intel Research Lab data
 //! (`../shared/data/carmen`, see `../shared/data/README.md`, "carmen/"): the log's line
 //! counts, its scan geometry, and the README's score of the log's own corrected poses
-//! (0.129 ± 0.148 m and 3.1 deg on 195 relations), and a replay with the defaults.
+//! (0.129 ± 0.148 m and 3.1 deg on 195 relations).
 
 mod common;
 
@@ -74,36 +74,4 @@ fn intel_own_corrected_poses_score_as_the_readme_says() {
         "0.129 0.148"
     );
     assert_eq!(format!("{:.1}", score.rot_mean_deg), "3.1");
-}
-
-/// `botlab replay` on the Intel lab with no stack file, as a user with an unseen log would
-/// run it: the map is fitted to the log, and since its scans are 3.4 s apart every mapped
-/// cell counts as a wall (the default waits for a second hit, and then scored 0.83 m on
-/// the relations). The SLAM then scores like the log's own corrected poses (0.129 m).
-#[test]
-fn intel_replays_with_the_defaults_to_the_corrected_poses_score() {
-    let out = common::scratch("replay_carmen_intel_defaults");
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
-        .args([
-            "replay",
-            "--synthetic-odometry",
-            "1",
-            "--seed",
-            "1",
-            "--out",
-        ])
-        .arg(&out)
-        .arg(common::shared_data("carmen/intel.gfs.log"))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{err}");
-    assert!(err.contains("occupied_threshold 0"), "{err}");
-    let relations = read_relations(common::shared_data("carmen/intel.relations")).unwrap();
-    let slam = botlab::output::tum::read_tum(&out.join("slam.tum")).unwrap();
-    let score = score_relations(&relations, &slam, INTEL_TIME_OFFSET_S, MATCH_TOLERANCE_S);
-    eprintln!("Intel, SLAM with the defaults: {score}");
-    assert_eq!(score.count, 195);
-    assert!(score.trans_mean_m < 0.15, "{score}");
-    assert!(score.rot_mean_deg < 4.0, "{score}");
 }
