@@ -99,7 +99,7 @@ fn twenty_generated_arenas_are_explored_without_collision_and_home_is_reached() 
             .iter()
             .map(|r| f(&r.metrics).unwrap())
             .sum::<f64>()
-            / 20.0
+            / report.rows.len() as f64
     };
     let explored = mean(|m| m.explored_fraction);
     assert!(

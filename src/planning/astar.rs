@@ -31,8 +31,8 @@ pub struct AstarConfig {
     pub wall_cost: Option<WallCostConfig>,
     /// The stack's planner (`Plan` stage) plans again with this smaller clearance when
     /// none exists at `robot_radius_m`: a robot that the newly mapped jambs of a doorway
-    /// shut in (walls map up to a cell thick on the faces the lidar sees) can still get
-    /// out the way it came. `None` never relaxes. At most `robot_radius_m`; plain
+    /// shut in (a wall can map a cell thicker than it is: a stray hit, an estimate a
+    /// little off) can still get out the way it came. `None` never relaxes. At most `robot_radius_m`; plain
     /// [`AstarPlanner::plan`] ignores it. Default `None` (the stack sets 0.12 m: the
     /// MBot's 0.1 m plus 0.02 m).
     pub escape_radius_m: Option<f64>,
@@ -72,9 +72,7 @@ impl AstarConfig {
         }
         Ok(())
     }
-}
 
-impl AstarConfig {
     /// The configuration to plan again with when no path exists under `self`: the
     /// escape clearance, when one is set below the robot radius.
     pub fn escape(&self) -> Option<Self> {

@@ -358,13 +358,7 @@ impl OpenedLog {
         fitted.insert.max_range_m = beams_m;
         Some((fitted, why))
     }
-}
 
-/// Scans further apart than this, s, are sparse (the Intel lab's, 3 s; the MBot's A1
-/// turns at 5.5-10 Hz).
-pub const SPARSE_SCAN_S: f64 = 0.5;
-
-impl OpenedLog {
     /// The median time between consecutive scans, s; `None` with fewer than two.
     pub fn median_scan_interval_s(&self) -> Option<f64> {
         let mut dt: Vec<f64> = (self.stream.scans.windows(2))
@@ -379,6 +373,10 @@ impl OpenedLog {
         Some(*median)
     }
 }
+
+/// Scans further apart than this, s, are sparse (the Intel lab's, 3 s; the MBot's A1
+/// turns at 5.5-10 Hz).
+pub const SPARSE_SCAN_S: f64 = 0.5;
 
 /// How close the first odometry and reference poses are when both are in one frame, m.
 const SAME_FRAME_M: f64 = 0.1;
