@@ -93,6 +93,21 @@ pub fn print_metrics(m: &Metrics) {
             m.gaps_skipped_s.unwrap_or(0.0)
         );
     }
+    if let Some(last) = m.map_growth.last() {
+        println!(
+            "map: grew {} times with the world, to {:.1} m x {:.1} m ({} cells)",
+            m.map_growth.len(),
+            last.width_m,
+            last.height_m,
+            m.map_size.cells
+        );
+    }
+    if m.map_scans_cut > 0 {
+        eprintln!(
+            "warning: the world is larger than the map can grow (map.grow.max_size_m): {} scans reached its edge at {:.1} m x {:.1} m",
+            m.map_scans_cut, m.map_size.width_m, m.map_size.height_m
+        );
+    }
     if m.mode == Mode::Localization {
         let l = &m.localization;
         let share = |n: usize| 100.0 * n as f64 / l.scans_weighed.max(1) as f64;

@@ -17,6 +17,7 @@ use crate::sensor::{Odometry, Scan, VelocityCommand};
 pub mod config_file;
 pub mod rng;
 pub mod schedule;
+pub mod stage_times;
 pub mod text_file;
 
 /// Stepped time: the tick count and the time it stands for. Advanced by the driver

@@ -12,6 +12,8 @@ use bevy_app::App;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 
+use super::stage_times::StageTimes;
+
 /// Period of one tick, seconds (10 Hz).
 pub const TICK_PERIOD_S: f64 = 0.1;
 
@@ -64,8 +66,29 @@ pub enum RobotSystems {
     Record,
 }
 
+impl RobotSystems {
+    /// Every stage, in execution order.
+    pub const ALL: [RobotSystems; 14] = [
+        RobotSystems::Sense,
+        RobotSystems::Prepare,
+        RobotSystems::Predict,
+        RobotSystems::Weigh,
+        RobotSystems::Resample,
+        RobotSystems::Confidence,
+        RobotSystems::Estimate,
+        RobotSystems::Map,
+        RobotSystems::Distances,
+        RobotSystems::Plan,
+        RobotSystems::Explore,
+        RobotSystems::Control,
+        RobotSystems::Actuate,
+        RobotSystems::Record,
+    ];
+}
+
 /// Creates the [`Tick`] schedule with the stage order chained, single-threaded
-/// (parallelism lives inside systems, with rayon), ambiguities reported at `ambiguity`.
+/// (parallelism lives inside systems, with rayon), ambiguities reported at `ambiguity`,
+/// and a [`StageTimes`] marker at every stage boundary.
 pub fn configure_tick(app: &mut App, ambiguity: LogLevel) {
     let mut schedule = Schedule::new(Tick);
     schedule.set_build_settings(ScheduleBuildSettings {
@@ -74,24 +97,18 @@ pub fn configure_tick(app: &mut App, ambiguity: LogLevel) {
     });
     schedule.set_executor(bevy_ecs::schedule::SingleThreadedExecutor::new());
     app.add_schedule(schedule);
-    app.configure_sets(
-        Tick,
-        (
-            RobotSystems::Sense,
-            RobotSystems::Prepare,
-            RobotSystems::Predict,
-            RobotSystems::Weigh,
-            RobotSystems::Resample,
-            RobotSystems::Confidence,
-            RobotSystems::Estimate,
-            RobotSystems::Map,
-            RobotSystems::Distances,
-            RobotSystems::Plan,
-            RobotSystems::Explore,
-            RobotSystems::Control,
-            RobotSystems::Actuate,
-            RobotSystems::Record,
-        )
-            .chain(),
-    );
+    let all = RobotSystems::ALL;
+    for pair in all.windows(2) {
+        app.configure_sets(Tick, pair[0].before(pair[1]));
+    }
+    app.insert_resource(StageTimes::default());
+    for k in 0..=all.len() {
+        let mark = move |mut t: ResMut<StageTimes>| t.mark(k);
+        match (k.checked_sub(1).map(|i| all[i]), all.get(k)) {
+            (None, Some(&first)) => app.add_systems(Tick, mark.before(first)),
+            (Some(prev), Some(&next)) => app.add_systems(Tick, mark.after(prev).before(next)),
+            (Some(last), None) => app.add_systems(Tick, mark.after(last)),
+            (None, None) => unreachable!("there are stages"),
+        };
+    }
 }

@@ -4,6 +4,7 @@ use bevy_ecs::prelude::Resource;
 use serde::{Deserialize, Serialize};
 
 use super::grid::{GridGeometry, OccupancyGrid};
+use super::growth::MapGrowth;
 use super::scan_inserter::ScanInsertConfig;
 
 /// Size and resolution of the map the stack builds.
@@ -21,6 +22,10 @@ pub struct MapConfig {
     pub meters_per_cell: f64,
     /// How scans change the map (hit +3, miss -1, 5 m beams by default).
     pub insert: ScanInsertConfig,
+    /// How the map grows when the world is larger than it (in mapping and SLAM; a map
+    /// one localizes on stays as it is). `None`: the map keeps its size and beams past
+    /// its edge are cut. Default `Some` with a 1 m margin, 4 m steps, 50 m at most.
+    pub grow: Option<MapGrowth>,
 }
 
 impl Default for MapConfig {
@@ -31,6 +36,7 @@ impl Default for MapConfig {
             centre_y_m: 0.0,
             meters_per_cell: 0.05,
             insert: ScanInsertConfig::default(),
+            grow: Some(MapGrowth::default()),
         }
     }
 }
@@ -61,6 +67,9 @@ impl MapConfig {
         }
         if !(self.centre_x_m.is_finite() && self.centre_y_m.is_finite()) {
             return Err("map.centre_x_m and map.centre_y_m must be finite".into());
+        }
+        if let Some(g) = &self.grow {
+            g.validate().map_err(|e| format!("map.grow.{e}"))?;
         }
         self.insert
             .validate()

@@ -154,6 +154,26 @@ impl OccupancyGrid {
         self.get(self.geometry.cell_of(x, y))
     }
 
+    /// This grid with `left`, `bottom`, `right` and `top` unknown cells added on those
+    /// sides: every cell keeps its value and its place in the world.
+    pub fn grown(&self, left: usize, bottom: usize, right: usize, top: usize) -> Self {
+        let g = self.geometry;
+        let res = g.meters_per_cell;
+        let mut out = Self::new(GridGeometry {
+            origin_x: g.origin_x - left as f64 * res,
+            origin_y: g.origin_y - bottom as f64 * res,
+            width: g.width + left + right,
+            height: g.height + bottom + top,
+            meters_per_cell: res,
+        });
+        let w = out.geometry.width;
+        for (row, cells) in self.cells.chunks_exact(g.width.max(1)).enumerate() {
+            let at = (row + bottom) * w + left;
+            out.cells[at..at + g.width].copy_from_slice(cells);
+        }
+        out
+    }
+
     /// Sets a cell; returns false when it is off the grid.
     pub fn set(&mut self, c: Cell, value: i8) -> bool {
         match self.geometry.index(c) {
@@ -170,6 +190,19 @@ impl OccupancyGrid {
 mod tests {
     use super::*;
     use crate::fixtures::geometry;
+
+    #[test]
+    fn a_grown_grid_keeps_every_cell_in_its_world_place() {
+        let mut grid = OccupancyGrid::new(geometry(3, 2, 0.5, (1.0, -1.0)));
+        grid.cells = vec![1, 2, 3, 4, 5, 6];
+        let big = grid.grown(2, 1, 0, 3);
+        assert_eq!(big.geometry, geometry(5, 6, 0.5, (0.0, -1.5)));
+        for i in 0..grid.cells.len() {
+            let (x, y) = grid.geometry.center_of(grid.geometry.cell_at(i));
+            assert_eq!(big.at_world(x, y), Some(grid.cells[i]));
+        }
+        assert_eq!(big.cells.iter().filter(|&&v| v != 0).count(), 6);
+    }
 
     fn geom() -> GridGeometry {
         geometry(200, 200, 0.05, (-5.0, -5.0))

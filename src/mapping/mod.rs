@@ -5,6 +5,7 @@ pub mod bresenham;
 pub mod config;
 pub mod distance_grid;
 pub mod grid;
+pub mod growth;
 pub mod log_odds;
 pub mod map_file;
 pub mod map_io;

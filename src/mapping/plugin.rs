@@ -25,13 +25,36 @@ pub struct OccupancyMap {
     pub version: u64,
 }
 
-/// Inserts the prepared scan at the estimate, each beam from its de-skewed origin.
+/// How the map grew during the run.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct MapGrowthLog {
+    /// Each growth: the time and the map's new extent.
+    pub events: Vec<MapGrowthEvent>,
+    /// Scans whose beams came within the margin of the edge of a map at its largest
+    /// size (beams past the edge are cut there).
+    pub scans_cut: u64,
+}
+
+/// One growth of the map.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MapGrowthEvent {
+    /// When, s.
+    pub time_s: f64,
+    /// The new width, m.
+    pub width_m: f64,
+    /// The new height, m.
+    pub height_m: f64,
+}
+
+/// Inserts the prepared scan at the estimate, each beam from its de-skewed origin,
+/// growing the map first where the beams reach near its edge.
 fn update_map(
     scan: Res<PreparedScan>,
     estimate: Res<PoseEstimate>,
     mode: Res<Mode>,
     config: Res<MapConfig>,
     mut map: ResMut<OccupancyMap>,
+    mut growth: ResMut<MapGrowthLog>,
     mut inserter: Local<Inserter>,
 ) {
     if *mode == Mode::Localization || !estimate.fresh {
@@ -44,6 +67,24 @@ fn update_map(
     let (s, c) = pose.theta.sin_cos();
     let to_world = |x: f64, y: f64| (pose.x + c * x - s * y, pose.y + s * x + c * y);
     let map = &mut *map;
+    if let Some(grow) = &config.grow {
+        // A hit's cell lies `hit_depth_m` past it; two more cells hold the wall's far side.
+        let hit_margin_m = config.insert.hit_depth_m + 2.0 * map.grid.geometry.meters_per_cell;
+        let ends =
+            (0..points.len()).map(|i| (to_world(points.end_x[i], points.end_y[i]), points.hit[i]));
+        let bbox = grow.required_box((pose.x, pose.y), ends, hit_margin_m);
+        let (add, cut) = grow.cells_to_add(&map.grid.geometry, bbox);
+        if let Some([left, bottom, right, top]) = add {
+            map.grid = map.grid.grown(left, bottom, right, top);
+            let g = map.grid.geometry;
+            growth.events.push(MapGrowthEvent {
+                time_s: scan.time_s,
+                width_m: g.width as f64 * g.meters_per_cell,
+                height_m: g.height as f64 * g.meters_per_cell,
+            });
+        }
+        growth.scans_cut += u64::from(cut);
+    }
     let rays = (0..points.len()).map(|i| {
         (
             to_world(points.origin_x[i], points.origin_y[i]),
@@ -105,6 +146,7 @@ impl Plugin for MappingPlugin {
             version: 0,
         })
         .insert_resource(self.config)
+        .init_resource::<MapGrowthLog>()
         .add_systems(Tick, update_map.in_set(RobotSystems::Map));
         if let Some(start) = self.known_poses_from {
             app.insert_resource(PoseEstimate {

@@ -9,20 +9,22 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use bevy_app::App;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::coverage::{explored_fraction, reachable_area, wrong_cell_fraction};
 use super::localization_csv::{LocalizationMetrics, summarize};
 use super::metrics::error_stats;
 use super::record::RunRecord;
 use crate::control::plugin::{Mission, MissionStatus};
+use crate::core::stage_times::{StageCost, StageTimes};
 use crate::core::{Mode, PreparedScan};
 use crate::exploration::ExplorationState;
 use crate::exploration::explorer::LeftFrontier;
 use crate::exploration::plugin::Exploration;
 use crate::geometry::{Pose2, StampedPose, interpolate_track};
 use crate::localization::plugin::{FilterHealth, ParticleSet};
-use crate::mapping::plugin::OccupancyMap;
+use crate::mapping::OccupancyGrid;
+use crate::mapping::plugin::{MapGrowthEvent, MapGrowthLog, OccupancyMap};
 use crate::planning::plugin::PathPlan;
 use crate::sensor::plausibility::GateCounts;
 use crate::sim::faults::FaultStats;
@@ -281,6 +283,21 @@ pub struct Metrics {
     pub overruns: Option<u64>,
     /// The longest tick, ms.
     pub longest_tick_ms: f64,
+    /// Wall time per tick of each stage, in stage order (the cost of each algorithm).
+    pub stage_ms: Vec<StageCost>,
+    /// The map when the run ended: its size and cells (it grows with the world).
+    pub map_size: MapSize,
+    /// Each growth of the map (empty: it kept its size).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub map_growth: Vec<MapGrowthEvent>,
+    /// Scans that reached the edge of the map at its largest size (`map.grow`): the
+    /// world is larger than the map can be.
+    #[serde(skip_serializing_if = "is_zero", default)]
+    pub map_scans_cut: u64,
+    /// The process's peak resident memory, MiB (Linux; the whole process, so in a suite
+    /// of several arenas at once it is the suite's peak so far).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_mib: Option<f64>,
     /// Scans processed.
     pub scans: u64,
     /// Scans skipped (several in one tick).
@@ -450,6 +467,11 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         },
         overruns: facts.overruns,
         longest_tick_ms: facts.longest_tick_ms,
+        stage_ms: w.resource::<StageTimes>().costs(),
+        map_size: MapSize::of(map),
+        map_growth: w.resource::<MapGrowthLog>().events.clone(),
+        map_scans_cut: w.resource::<MapGrowthLog>().scans_cut,
+        peak_rss_mib: peak_rss_mib(),
         scans: record.estimates.len() as u64,
         scans_skipped: w.resource::<PreparedScan>().skipped_total,
         collisions: sim.map(|s| s.sim.collision_count()),
@@ -483,6 +505,41 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         gaps_skipped: log.as_ref().map(|l| l.gaps_skipped.0),
         gaps_skipped_s: log.map(|l| l.gaps_skipped.1),
     }
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+/// A map's extent and cell count.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapSize {
+    /// Width, m.
+    pub width_m: f64,
+    /// Height, m.
+    pub height_m: f64,
+    /// Cells.
+    pub cells: usize,
+}
+
+impl MapSize {
+    /// The extent of `grid`.
+    pub fn of(grid: &OccupancyGrid) -> Self {
+        let g = grid.geometry;
+        Self {
+            width_m: g.width as f64 * g.meters_per_cell,
+            height_m: g.height as f64 * g.meters_per_cell,
+            cells: g.len(),
+        }
+    }
+}
+
+/// The process's peak resident set (`VmHWM` of `/proc/self/status`), MiB.
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
 }
 
 /// Writes `metrics.json` into `dir`.
