@@ -17,6 +17,7 @@ use crate::control::task::{MAX_LOOPER_LAPS, Task};
 use crate::core::config_file::{ConfigError, parse_ron, read_config_text};
 use crate::geometry::Pose2;
 use crate::mapping::OccupancyGrid;
+use crate::output::coverage::reachable_area;
 use crate::sim::arena_gen::{ArenaConfig, generate};
 use crate::sim::diff_drive::RobotConfig;
 use crate::sim::faults::FaultsConfig;
@@ -53,8 +54,9 @@ pub enum WorldSource {
     MapFile(String),
     /// A world drawn in the scenario itself.
     Ascii(AsciiWorld),
-    /// A seeded arena of rooms and corridors (`sim::arena_gen`); the scenario's `start`
-    /// is used as given (`botlab explore-suite` sets it to the arena's start).
+    /// A seeded arena (`sim::arena_gen`): a maze of rooms and corridors, or a building
+    /// (`kind: Building`). The scenario's `start` is used as given and must lie inside
+    /// it (the error gives the arena's own; `botlab explore-suite` sets it to that).
     Generated(ArenaConfig),
 }
 
@@ -189,7 +191,35 @@ impl Scenario {
         {
             return Err(("start".into(), "must be finite".into()));
         }
+        if let WorldSource::Generated(a) = &self.world {
+            self.check_generated_start(a)?;
+        }
         Ok(())
+    }
+
+    /// A generated world is not seen before it is drawn: the start must keep the
+    /// robot's disc clear of its walls, and the error gives the world's own start.
+    fn check_generated_start(&self, a: &ArenaConfig) -> Result<(), (String, String)> {
+        let arena = generate(a).map_err(|e| ("world".to_string(), e))?;
+        let reach = reachable_area(&arena.grid, &self.start, self.robot.robot_radius_m);
+        // Inside: something reached, and nothing on the grid's edge (the outside).
+        let g = arena.grid.geometry;
+        let (w, h) = (g.width as i32, g.height as i32);
+        let edge = |i: usize| {
+            let c = g.cell_at(i);
+            c.x == 0 || c.y == 0 || c.x == w - 1 || c.y == h - 1
+        };
+        if reach.iter().any(|r| *r) && !(0..g.len()).any(|i| reach[i] && edge(i)) {
+            return Ok(());
+        }
+        let s = arena.start;
+        Err((
+            "start".into(),
+            format!(
+                "({}, {}) is not inside the generated world clear of its walls by robot_radius_m; its own start is (x: {:.3}, y: {:.3}, theta: {:.3})",
+                self.start.x, self.start.y, s.x, s.y, s.theta
+            ),
+        ))
     }
 
     /// Reads a file named in the scenario's `field`: relative to the scenario's

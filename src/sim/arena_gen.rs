@@ -1,7 +1,9 @@
-//! Seeded arenas of rooms and corridors for testing exploration on worlds nobody tuned
-//! the stack to (`botlab explore-suite`, a scenario's `world: Generated(...)`).
+//! Seeded arenas for testing exploration on worlds nobody tuned the stack to (`botlab
+//! explore-suite`, a scenario's `world: Generated(...)`), of two kinds: `Maze`, rooms and
+//! corridors carved out of rock (below), and `Building`, a building cut into rooms by
+//! partitions (`building_gen`).
 //!
-//! Free space is carved out of solid rock, then the rock next to it becomes the walls:
+//! The maze: free space is carved out of solid rock, then the rock next to it becomes the walls:
 //! 1. Rooms: rectangles of random size, each at a random angle (half of them axis
 //!    aligned), placed without overlap (bounding circles `gap_m` apart).
 //! 2. Corridors of random free width in `[min, max]_corridor_width_m` join the rooms: a
@@ -30,24 +32,39 @@ use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use super::arena_shapes::{BORDER, Mask, Rect};
+use super::building_gen::BuildingConfig;
 use crate::core::rng::splitmix64;
 use crate::geometry::{Pose2, point_segment_distance};
 use crate::mapping::log_odds::{LOG_ODDS_MAX, LOG_ODDS_MIN};
 use crate::mapping::{Cell, GridGeometry, OccupancyGrid};
 
-/// Cells between the grid's edge and anything carved (more than the thickest wall).
-const BORDER: i32 = 4;
 /// Thickest wall, cells.
 const MAX_WALL_CELLS: i32 = 3;
+
+/// Which generator draws the arena.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum ArenaKind {
+    /// Rooms and corridors carved out of rock (this file; the fields of [`ArenaConfig`]
+    /// from `rooms` on).
+    #[default]
+    Maze,
+    /// A building cut into rooms by partitions with doors, turned, with posts and
+    /// free-standing partitions (`building_gen`; the field `building`).
+    Building,
+}
 
 /// What to generate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ArenaConfig {
+    /// The generator. Default `Maze`.
+    pub kind: ArenaKind,
     /// The arena's seed. Default 1.
     pub seed: u64,
-    /// Side of the square arena, centred on the world origin, m. Default 8 (the stack's
-    /// 10 m map holds it with room to spare).
+    /// `Maze`: side of the square arena, centred on the world origin, m. `Building`: the
+    /// building's longer side, m (the world is as large as the turned building needs).
+    /// Default 8 (the stack's 10 m map holds a maze of 8 m with room to spare).
     pub size_m: f64,
     /// Cell side, m. Default 0.05 (the course maps).
     pub meters_per_cell: f64,
@@ -84,11 +101,15 @@ pub struct ArenaConfig {
     /// Free space kept around a box (to the room's sides, other boxes, the start), m.
     /// Default 0.45 (as wide as a doorway, so a box never closes a room off).
     pub box_gap_m: f64,
+    /// The building's parameters (kind `Building` only). Default: see
+    /// [`BuildingConfig`].
+    pub building: BuildingConfig,
 }
 
 impl Default for ArenaConfig {
     fn default() -> Self {
         Self {
+            kind: ArenaKind::Maze,
             seed: 1,
             size_m: 8.0,
             meters_per_cell: 0.05,
@@ -106,13 +127,37 @@ impl Default for ArenaConfig {
             door_probability: 0.6,
             max_boxes_per_room: 2,
             box_gap_m: 0.45,
+            building: BuildingConfig::default(),
         }
     }
 }
 
 impl ArenaConfig {
-    /// Checks the values; the error names the field.
+    /// Checks the values; the error names the field. The fields of the other kind must
+    /// keep their defaults (they would be silently ignored).
     pub fn validate(&self) -> Result<(), String> {
+        let d = Self::default();
+        match self.kind {
+            ArenaKind::Maze if self.building != d.building => {
+                return Err("building: only for kind: Building".into());
+            }
+            ArenaKind::Building => {
+                if let Some(name) = self.maze_fields_changed() {
+                    return Err(format!(
+                        "{name}: a maze field (kind: Building takes its parameters in `building`)"
+                    ));
+                }
+                crate::core::config_file::require_positive(&[
+                    ("size_m", self.size_m),
+                    ("meters_per_cell", self.meters_per_cell),
+                ])?;
+                return self
+                    .building
+                    .validate(self.size_m, self.meters_per_cell)
+                    .map_err(|e| format!("building.{e}"));
+            }
+            ArenaKind::Maze => {}
+        }
         crate::core::config_file::require_positive(&[
             ("size_m", self.size_m),
             ("meters_per_cell", self.meters_per_cell),
@@ -157,25 +202,45 @@ impl ArenaConfig {
     }
 }
 
-/// A rectangle at an angle: centre, half sides, angle (rad).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Rect {
-    c: (f64, f64),
-    half: (f64, f64),
-    angle: f64,
-}
-
-impl Rect {
-    /// True when `p` lies within the rectangle grown by `grow` on every side.
-    fn contains(&self, p: (f64, f64), grow: f64) -> bool {
-        let (s, c) = self.angle.sin_cos();
-        let (dx, dy) = (p.0 - self.c.0, p.1 - self.c.1);
-        let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
-        u.abs() <= self.half.0 + grow && v.abs() <= self.half.1 + grow
-    }
-
-    fn radius(&self) -> f64 {
-        self.half.0.hypot(self.half.1)
+impl ArenaConfig {
+    /// The first maze field that differs from its default, if any.
+    fn maze_fields_changed(&self) -> Option<&'static str> {
+        let d = Self::default();
+        let fields: [(&str, bool); 14] = [
+            ("rooms", self.rooms != d.rooms),
+            ("min_room_m", self.min_room_m != d.min_room_m),
+            ("max_room_m", self.max_room_m != d.max_room_m),
+            ("gap_m", self.gap_m != d.gap_m),
+            (
+                "min_corridor_width_m",
+                self.min_corridor_width_m != d.min_corridor_width_m,
+            ),
+            (
+                "max_corridor_width_m",
+                self.max_corridor_width_m != d.max_corridor_width_m,
+            ),
+            ("loops", self.loops != d.loops),
+            ("dead_ends", self.dead_ends != d.dead_ends),
+            ("clearance_m", self.clearance_m != d.clearance_m),
+            (
+                "door_margin_min_m",
+                self.door_margin_min_m != d.door_margin_min_m,
+            ),
+            (
+                "door_margin_max_m",
+                self.door_margin_max_m != d.door_margin_max_m,
+            ),
+            (
+                "door_probability",
+                self.door_probability != d.door_probability,
+            ),
+            (
+                "max_boxes_per_room",
+                self.max_boxes_per_room != d.max_boxes_per_room,
+            ),
+            ("box_gap_m", self.box_gap_m != d.box_gap_m),
+        ];
+        fields.iter().find(|(_, changed)| *changed).map(|(n, _)| *n)
     }
 }
 
@@ -192,51 +257,14 @@ pub struct Arena {
     pub corridors: usize,
     /// Doorways built.
     pub doors: usize,
-    /// Boxes placed.
+    /// Boxes placed (maze).
     pub boxes: usize,
-}
-
-/// The free mask being carved, over a geometry.
-struct Carver {
-    g: GridGeometry,
-    free: Vec<bool>,
-}
-
-impl Carver {
-    /// Sets every cell whose centre satisfies `inside` (within the bounding box `lo`..`hi`,
-    /// and `BORDER` cells off the edge) to `value`.
-    fn paint(
-        &mut self,
-        lo: (f64, f64),
-        hi: (f64, f64),
-        value: bool,
-        inside: impl Fn((f64, f64)) -> bool,
-    ) {
-        let (a, b) = (self.g.cell_of(lo.0, lo.1), self.g.cell_of(hi.0, hi.1));
-        let (w, h) = (self.g.width as i32, self.g.height as i32);
-        for y in a.y.max(BORDER)..=b.y.min(h - 1 - BORDER) {
-            for x in a.x.max(BORDER)..=b.x.min(w - 1 - BORDER) {
-                let c = Cell::new(x, y);
-                if inside(self.g.center_of(c)) {
-                    self.free[(y * w + x) as usize] = value;
-                }
-            }
-        }
-    }
-
-    fn rect(&mut self, r: &Rect, value: bool) {
-        let e = r.radius();
-        self.paint((r.c.0 - e, r.c.1 - e), (r.c.0 + e, r.c.1 + e), value, |p| {
-            r.contains(p, 0.0)
-        });
-    }
-
-    fn capsule(&mut self, a: (f64, f64), b: (f64, f64), width: f64) {
-        let h = width / 2.0;
-        let lo = (a.0.min(b.0) - h, a.1.min(b.1) - h);
-        let hi = (a.0.max(b.0) + h, a.1.max(b.1) + h);
-        self.paint(lo, hi, true, |p| point_segment_distance(p, a, b) <= h);
-    }
+    /// Posts placed (building).
+    pub posts: usize,
+    /// Free-standing partitions placed (building).
+    pub partitions: usize,
+    /// The building's turn from the world's axes, rad (0 for a maze).
+    pub turn_rad: f64,
 }
 
 /// Generates the arena of `cfg` (see the file header).
@@ -245,13 +273,17 @@ impl Carver {
 /// The message of [`ArenaConfig::validate`].
 pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
     cfg.validate()?;
+    match cfg.kind {
+        ArenaKind::Maze => generate_maze(cfg),
+        ArenaKind::Building => super::building_gen::generate_building(cfg).map(|(a, _)| a),
+    }
+}
+
+fn generate_maze(cfg: &ArenaConfig) -> Result<Arena, String> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix64(cfg.seed ^ 0xA2E_4A));
     let res = cfg.meters_per_cell;
     let g = GridGeometry::centered(cfg.size_m, res);
-    let mut carve = Carver {
-        g,
-        free: vec![false; g.len()],
-    };
+    let mut carve = Mask::new(g, false);
     // Half the side that carving may use (the border and one more cell off).
     let usable = g.width as f64 * res / 2.0 - f64::from(BORDER + 1) * res;
     let mut u = |lo: f64, hi: f64| {
@@ -355,7 +387,7 @@ pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
     }
     for (line, width, _, _) in &corridors {
         for s in line.windows(2) {
-            carve.capsule(s[0], s[1], *width);
+            carve.capsule(s[0], s[1], *width, true);
         }
     }
 
@@ -405,7 +437,7 @@ pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
                 (a.x..=b.x).all(|x| {
                     let c = Cell::new(x, y);
                     let p = g.center_of(c);
-                    let free = g.index(c).is_some_and(|i| carve.free[i]);
+                    let free = g.index(c).is_some_and(|i| carve.cells[i]);
                     !(free && slab(p))
                         || point_segment_distance(p, centre, toward) <= width / 2.0 + res
                 })
@@ -465,13 +497,13 @@ pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
         for x in 0..w {
             let i = (y * w + x) as usize;
             let t = thickness[((y / block) * blocks_x + x / block) as usize].min(MAX_WALL_CELLS);
-            let wall = !carve.free[i]
+            let wall = !carve.cells[i]
                 && (-t..=t).any(|dy| {
                     (-t..=t).any(|dx| {
                         let (cx, cy) = (x + dx, y + dy);
                         (0..w).contains(&cx)
                             && (0..h).contains(&cy)
-                            && carve.free[(cy * w + cx) as usize]
+                            && carve.cells[(cy * w + cx) as usize]
                     })
                 });
             grid.cells[i] = if wall { LOG_ODDS_MAX } else { LOG_ODDS_MIN };
@@ -485,6 +517,9 @@ pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
         corridors: corridors.len(),
         doors,
         boxes: boxes.len(),
+        posts: 0,
+        partitions: 0,
+        turn_rad: 0.0,
     })
 }
 

@@ -3,6 +3,10 @@
 //! consumes velocity commands (`Actuate` stage).
 
 pub mod arena_gen;
+mod arena_shapes;
+pub mod building_config;
+mod building_furnish;
+pub mod building_gen;
 pub mod diff_drive;
 pub mod faults;
 pub mod lidar_sim;
