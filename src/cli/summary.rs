@@ -135,15 +135,17 @@ pub fn print_metrics(m: &Metrics) {
             100.0 * m.wrong_cell_fraction.unwrap_or(0.0)
         );
         let left = m.frontiers_left.as_deref().unwrap_or_default();
-        for f in left.iter().filter(|f| f.reachable) {
-            println!(
-                "  frontier given up at ({:.2}, {:.2}), {} cells: the planner reaches it, the robot could not clear it",
-                f.centroid.0, f.centroid.1, f.cells
-            );
+        if let Some(why) = &m.home_failure {
+            println!("  not home: {why}");
         }
-        let out_of_reach = left.iter().filter(|f| !f.reachable).count();
-        if out_of_reach > 0 {
-            println!("  {out_of_reach} frontiers left out of the planner's reach (clearance)");
+        for f in left {
+            println!(
+                "  frontier left at ({:.2}, {:.2}), {} cells: {}",
+                f.centroid.0,
+                f.centroid.1,
+                f.cells,
+                f.why()
+            );
         }
         if !state.is_final() && !m.partial {
             println!("  the time limit ended the run while {state:?}");

@@ -26,7 +26,9 @@ mod choose;
 mod return_home;
 
 pub use super::config::ExplorationConfig;
-pub use super::state::{Decision, ExplorationState, FailedGoal, LeftFrontier, Progress};
+pub use super::state::{
+    Decision, ExplorationState, FailedGoal, HomeFailure, LeftFrontier, Progress,
+};
 
 use super::frontier::{Frontier, FrontierTarget};
 use super::progress::StallWatch;
@@ -64,6 +66,14 @@ pub struct Explorer {
     looking: bool,
     /// Looked around since the last frontier target was chosen.
     looked_around: bool,
+    /// Why the robot did not get home, when it did not.
+    pub home_failure: Option<HomeFailure>,
+    /// The reachable pose nearest home, driven to when home could not be reached.
+    home_fallback: Option<(f64, f64)>,
+    /// The last reason a plan home failed.
+    last_home_failure: Option<NoPathReason>,
+    /// Legs home that stalled.
+    stalls_home: u32,
 }
 
 /// Known cells of `map` within `radius_m` of `p`.
@@ -87,6 +97,17 @@ fn known_near(map: &OccupancyGrid, p: (f64, f64), radius_m: f64) -> usize {
 }
 
 impl Explorer {
+    /// True when the robot made no progress along its path for `stall_timeout_s`.
+    fn stalled(&mut self, progress: &Progress, cfg: &ExplorationConfig) -> bool {
+        self.watch.stalled(
+            progress.time_s,
+            progress.path,
+            cfg.min_progress_m,
+            cfg.min_turn_progress_rad,
+            cfg.stall_timeout_s,
+        )
+    }
+
     /// An explorer that returns to `home`.
     pub fn new(home: Pose2) -> Self {
         Self {
@@ -132,14 +153,7 @@ impl Explorer {
                 );
                 // A goal reached has shown all it can: a frontier still there is to be
                 // cleared from another point. Likewise a goal the robot stalled on.
-                let stalled = self.target.is_some()
-                    && self.watch.stalled(
-                        progress.time_s,
-                        progress.path,
-                        cfg.min_progress_m,
-                        cfg.min_turn_progress_rad,
-                        cfg.stall_timeout_s,
-                    );
+                let stalled = self.target.is_some() && self.stalled(progress, cfg);
                 if (goal_failed || progress.arrived || stalled)
                     && let Some(t) = self.target.take()
                 {
@@ -158,7 +172,7 @@ impl Explorer {
                 }
                 Decision::Continue
             }
-            ExplorationState::ReturningHome => self.return_home(progress, cfg),
+            ExplorationState::ReturningHome => self.return_home(progress, distances, astar, cfg),
             ExplorationState::Completed
             | ExplorationState::FrontiersUnreachable
             | ExplorationState::Failed => Decision::Stop,
@@ -229,6 +243,40 @@ mod tests {
                 other => panic!("{other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn a_frontier_behind_a_gap_too_narrow_is_left_saying_by_how_much() {
+        // Arrange: a wall at x = 0.5 m with a 3-cell (0.15 m) gap: its middle cell keeps
+        // 0.1 m from the jambs; the robot needs more than 0.15 m.
+        let rows = room_rows(40, 20, |x, y| match x {
+            10 if !(9..12).contains(&y) => '#',
+            x if x < 20 => '.',
+            _ => '?',
+        });
+        let map = grid_from_rows(&rows, (0.0, 0.0));
+        let d = ObstacleDistanceGrid::new(&map);
+        let cfg = ExplorationConfig::default();
+        let astar = AstarConfig {
+            robot_radius_m: 0.15,
+            escape_radius_m: None,
+            ..AstarConfig::default()
+        };
+        let mut e = Explorer::new(Pose2::new(0.25, 0.5, 0.0));
+        // Act: the wait, the turn round, then the choice that turns home.
+        e.step(&map, &d, &at(0.0, 0.25, false, false), &astar, &cfg);
+        e.step(&map, &d, &at(1.0, 0.25, false, false), &astar, &cfg);
+        e.step(&map, &d, &at(2.0, 0.25, true, false), &astar, &cfg);
+        // Assert
+        assert_eq!(e.state, ExplorationState::ReturningHome);
+        let left = &e.given_up[0];
+        assert!(!left.reachable);
+        assert!((left.widest_m - 0.1).abs() < 1e-6, "{left:?}");
+        assert!(
+            left.why().starts_with("too narrow by 0.100 m"),
+            "{}",
+            left.why()
+        );
     }
 
     #[test]
@@ -383,7 +431,15 @@ mod tests {
                 Decision::GoTo(..)
             ));
         }
+        // Out of attempts: once more, to the reachable pose nearest home.
+        let Decision::GoTo(p, _) = e.step(&map, &d, &away, &astar, &cfg) else {
+            panic!("{:?}", e.state)
+        };
+        assert!((p.0 - 0.3).hypot(p.1 - 0.5) < 0.05, "{p:?}");
+        // That fails too: Failed, saying why.
         assert_eq!(e.step(&map, &d, &away, &astar, &cfg), Decision::Stop);
         assert_eq!(e.state, ExplorationState::Failed);
+        let why = e.home_failure.as_ref().unwrap().to_string();
+        assert!(why.contains("attempts to drive home"), "{why}");
     }
 }

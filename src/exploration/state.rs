@@ -84,4 +84,75 @@ pub struct LeftFrontier {
     /// The planner reaches a goal near it (it was given up after failed attempts);
     /// false: no traversable cell near it is reachable with the clearance.
     pub reachable: bool,
+    /// The widest way from the robot to a goal near it: the largest clearance a way
+    /// there keeps, m (`planning::widest`); 0 when no way through cells known free
+    /// reaches it.
+    pub widest_m: f64,
+    /// The clearance the planner needed, m (its escape clearance when it has one).
+    pub needed_m: f64,
+}
+
+impl LeftFrontier {
+    /// Why it was left, in a sentence.
+    pub fn why(&self) -> String {
+        if self.reachable {
+            "the planner reaches it, the robot could not clear it".into()
+        } else if self.widest_m > 0.0 {
+            // A gap of width `2 w` passes a clearance `r` when `w > r`.
+            let by = 2.0 * (self.needed_m - self.widest_m);
+            format!(
+                "too narrow{}: the widest way there keeps {:.3} m from obstacles, the robot needs more than {:.3} m",
+                if by > 0.0005 {
+                    format!(" by {by:.3} m")
+                } else {
+                    String::new()
+                },
+                self.widest_m,
+                self.needed_m
+            )
+        } else {
+            "no way through cells known free: unknown or occupied cells lie between".into()
+        }
+    }
+}
+
+/// Why an exploration did not end at home.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum HomeFailure {
+    /// The planner finds no path home (`reason`); the robot drove to the reachable pose
+    /// nearest home, `nearest_m` from it.
+    Unreachable {
+        /// The planner's reason.
+        reason: String,
+        /// Distance from that pose to home, m.
+        nearest_m: f64,
+    },
+    /// Every attempt ended too far from home (`stalls` of them stalled on the way).
+    AttemptsSpent {
+        /// Attempts made.
+        attempts: u32,
+        /// Legs that stalled.
+        stalls: u32,
+        /// Distance from home at the end, by the estimate, m.
+        distance_m: f64,
+    },
+}
+
+impl std::fmt::Display for HomeFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Unreachable { reason, nearest_m } => write!(
+                f,
+                "home cannot be reached ({reason}); stopped at the reachable pose nearest home, {nearest_m:.3} m from it"
+            ),
+            Self::AttemptsSpent {
+                attempts,
+                stalls,
+                distance_m,
+            } => write!(
+                f,
+                "{attempts} attempts to drive home ({stalls} stalled) ended {distance_m:.3} m from it"
+            ),
+        }
+    }
 }

@@ -328,6 +328,9 @@ pub struct Metrics {
     pub frontiers_left: Option<Vec<LeftFrontier>>,
     /// Exploration only: frontier targets driven to.
     pub frontier_targets: Option<u32>,
+    /// Exploration only: why the robot did not get home, when it did not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub home_failure: Option<String>,
     /// Paths planned (first plans and replans).
     pub plans: u64,
     /// The filter's confidence: convergence, lost episodes, injection, particle counts.
@@ -492,6 +495,7 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         exploration_state: explorer.map(|e| e.state),
         frontiers_left: explorer.map(|e| e.given_up.clone()),
         frontier_targets: explorer.map(|e| e.targets_chosen),
+        home_failure: explorer.and_then(|e| e.home_failure.as_ref().map(|f| f.to_string())),
         plans: w.resource::<PathPlan>().plans,
         localization: summarize(&health, &record.quality, &record.estimates, &record.truth),
         faults: sim

@@ -73,6 +73,14 @@ impl AstarConfig {
         Ok(())
     }
 
+    /// The farthest obstacle distance planning with this looks at, m: the clearance or
+    /// the wall cost's reach, whichever is larger, and 0.5 m more for the path
+    /// simplifier's look around each cell. Distance grids may store farther ones as this.
+    pub fn distance_reach_m(&self) -> f64 {
+        let wall = self.wall_cost.map_or(0.0, |w| w.max_distance_m);
+        self.robot_radius_m.max(wall) + 0.5
+    }
+
     /// The configuration to plan again with when no path exists under `self`: the
     /// escape clearance, when one is set below the robot radius.
     pub fn escape(&self) -> Option<Self> {

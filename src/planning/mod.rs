@@ -8,5 +8,6 @@ pub mod obstacle_distance;
 pub mod open_list;
 pub mod passability;
 pub mod simplify;
+pub mod widest;
 
 pub mod plugin;

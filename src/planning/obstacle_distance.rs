@@ -12,6 +12,12 @@
 //! pass. Every recomputation takes a fresh, process-wide unique [`stamp`](ObstacleDistanceGrid::stamp)
 //! so that caches built on the grid (the planner's passability masks) know when to rebuild.
 //!
+//! A grid with a reach `R` ([`ObstacleDistanceGrid::with_reach`]) stores `min(d, R)`.
+//! A change of class within a box `B` then moves no stored distance outside `B` grown by
+//! `R`, and those inside depend only on obstacles within `B` grown by `2R`: the update
+//! redoes the transform on that window alone, with the same values a whole-map transform
+//! gives, so its cost follows the scan's reach rather than the map's area.
+//!
 //! The course judges a pose safe when no occupied cell lies within the robot radius,
 //! distance included, so a cell clears a radius `r` only when `d > r` strictly
 //! ([`clears`]).
@@ -50,6 +56,8 @@ pub struct ObstacleDistanceGrid {
     /// The obstacle class of every cell at the last recomputation.
     obstacle: Vec<bool>,
     stamp: u64,
+    /// Distances are stored as `min(d, reach_m)`; infinite: as they are.
+    reach_m: f32,
 }
 
 /// How far from the robot a clear start cell is looked for by
@@ -57,13 +65,20 @@ pub struct ObstacleDistanceGrid {
 pub const START_SEARCH_M: f64 = 0.3;
 
 impl ObstacleDistanceGrid {
-    /// The distance grid of `grid`.
+    /// The distance grid of `grid`, every distance as it is.
     pub fn new(grid: &OccupancyGrid) -> Self {
+        Self::with_reach(grid, f64::INFINITY)
+    }
+
+    /// The distance grid of `grid` with distances beyond `reach_m` stored as `reach_m`:
+    /// updates then redo only the part of the map a change can reach.
+    pub fn with_reach(grid: &OccupancyGrid, reach_m: f64) -> Self {
         let mut out = Self {
             geometry: grid.geometry,
             distances_m: Vec::new(),
             obstacle: Vec::new(),
             stamp: 0,
+            reach_m: reach_m as f32,
         };
         out.recompute(grid);
         out
@@ -72,17 +87,28 @@ impl ObstacleDistanceGrid {
     /// Brings the distances up to date with `grid`; returns true when they were recomputed,
     /// which happens only when the geometry or some cell's obstacle class changed.
     pub fn update(&mut self, grid: &OccupancyGrid) -> bool {
-        let same = grid.geometry == self.geometry
-            && grid.cells.len() == self.obstacle.len()
-            && grid
-                .cells
-                .iter()
-                .zip(&self.obstacle)
-                .all(|(&l, &o)| is_obstacle(l) == o);
-        if !same {
+        if grid.geometry != self.geometry || grid.cells.len() != self.obstacle.len() {
             self.recompute(grid);
+            return true;
         }
-        !same
+        // The box of cells whose class changed, updating the classes on the way.
+        let w = self.geometry.width.max(1);
+        let mut changed: Option<[usize; 4]> = None;
+        for (i, (&l, o)) in grid.cells.iter().zip(self.obstacle.iter_mut()).enumerate() {
+            if is_obstacle(l) != *o {
+                *o = !*o;
+                let (x, y) = (i % w, i / w);
+                let b = changed.get_or_insert([x, y, x, y]);
+                *b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+            }
+        }
+        let Some(b) = changed else { return false };
+        if self.reach_m.is_finite() {
+            self.recompute_window(b);
+        } else {
+            self.transform_all();
+        }
+        true
     }
 
     fn recompute(&mut self, grid: &OccupancyGrid) {
@@ -90,8 +116,44 @@ impl ObstacleDistanceGrid {
         self.obstacle.clear();
         self.obstacle
             .extend(grid.cells.iter().map(|&l| is_obstacle(l)));
+        self.transform_all();
+    }
+
+    fn transform_all(&mut self) {
         let obstacle = &self.obstacle;
         self.distances_m = distance_transform(&self.geometry, |i| obstacle[i]);
+        let reach = self.reach_m;
+        self.distances_m.iter_mut().for_each(|d| *d = d.min(reach));
+        self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Redoes the distances of the cells within the reach of the changed box `[x0, y0,
+    /// x1, y1]`, from the obstacles within twice the reach.
+    fn recompute_window(&mut self, [x0, y0, x1, y1]: [usize; 4]) {
+        let g = self.geometry;
+        let k = (f64::from(self.reach_m) / g.meters_per_cell).ceil() as usize + 1;
+        let clip = |lo: usize, hi: usize, by: usize, len: usize| {
+            (lo.saturating_sub(by), (hi + by).min(len - 1))
+        };
+        let (ix0, ix1) = clip(x0, x1, k, g.width);
+        let (iy0, iy1) = clip(y0, y1, k, g.height);
+        let (wx0, wx1) = clip(x0, x1, 2 * k, g.width);
+        let (wy0, wy1) = clip(y0, y1, 2 * k, g.height);
+        let win = GridGeometry {
+            width: wx1 - wx0 + 1,
+            height: wy1 - wy0 + 1,
+            ..g
+        };
+        let obstacle = &self.obstacle;
+        let to_grid = |i: usize| (wy0 + i / win.width) * g.width + wx0 + i % win.width;
+        let d = distance_transform(&win, |i| obstacle[to_grid(i)]);
+        let reach = self.reach_m;
+        for y in iy0..=iy1 {
+            let row = (y - wy0) * win.width;
+            for x in ix0..=ix1 {
+                self.distances_m[y * g.width + x] = d[row + x - wx0].min(reach);
+            }
+        }
         self.stamp = NEXT_STAMP.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -235,6 +297,29 @@ mod tests {
         assert_eq!(d.distance(Cell::new(12, 12)), Some(0.0));
         assert!((d.distance(Cell::new(12, 14)).unwrap() - 0.2).abs() < 1e-6);
         assert!(!d.update(&grid));
+    }
+
+    #[test]
+    fn a_local_update_gives_the_whole_maps_capped_distances() {
+        use rand::{RngExt, SeedableRng};
+        // Random edits on a 60 x 40 grid at 0.05 m, reach 0.4 m (8 cells).
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut grid = OccupancyGrid::new(crate::fixtures::geometry(60, 40, 0.05, (0.0, 0.0)));
+        grid.cells.iter_mut().for_each(|c| *c = -50);
+        let mut local = ObstacleDistanceGrid::with_reach(&grid, 0.4);
+        for round in 0..40 {
+            let (x, y) = (rng.random_range(0..60), rng.random_range(0..40));
+            for dx in 0..rng.random_range(1..4) {
+                let v = if rng.random_bool(0.6) { 50 } else { -50 };
+                grid.set(Cell::new(x + dx, y), v);
+            }
+            local.update(&grid);
+            let whole = ObstacleDistanceGrid::with_reach(&grid, 0.4);
+            assert_eq!(local.distances_m(), whole.distances_m(), "round {round}");
+        }
+        let plain = ObstacleDistanceGrid::new(&grid);
+        let capped = (plain.distances_m().iter()).map(|d| d.min(0.4));
+        assert!(capped.eq(local.distances_m().iter().copied()));
     }
 
     #[test]

@@ -197,7 +197,7 @@ impl PlanningPlugin {
     /// Plans with `config`, starting from the distances of the run's first map.
     pub fn new(first_map: &OccupancyGrid, config: AstarConfig) -> Self {
         Self {
-            distances: ObstacleDistanceGrid::new(first_map),
+            distances: ObstacleDistanceGrid::with_reach(first_map, config.distance_reach_m()),
             config,
         }
     }

@@ -9,9 +9,10 @@ use super::{
 use crate::exploration::frontier::{Frontier, NoTarget, cheapest, find_frontiers, frontier_goals};
 use crate::exploration::progress::StallWatch;
 use crate::geometry::Pose2;
-use crate::mapping::OccupancyGrid;
+use crate::mapping::{Cell, OccupancyGrid};
 use crate::planning::astar::AstarConfig;
 use crate::planning::obstacle_distance::{ObstacleDistanceGrid, START_SEARCH_M};
+use crate::planning::widest::widest_clearance;
 
 /// Where a search for goals starts: the robot's position, or the nearest cell clear
 /// under `astar` when a wall just mapped beside it makes its own cell too tight (where
@@ -118,11 +119,23 @@ impl Explorer {
             &[],
         )
         .unwrap_or_else(|_| vec![None; self.frontiers.len()]);
+        let widest = widest_clearance(distances, g.cell_of(robot.0, robot.1));
+        let k = (cfg.frontier.reach_radius_m / g.meters_per_cell).floor() as i32;
+        let widest_near = |f: &Frontier| {
+            let near = f.cells.iter().flat_map(|c| {
+                (-k..=k).flat_map(move |dy| (-k..=k).map(move |dx| Cell::new(c.x + dx, c.y + dy)))
+            });
+            near.filter_map(|c| g.index(c))
+                .map(|i| widest[i])
+                .fold(0.0f32, f32::max)
+        };
         self.given_up = (self.frontiers.iter().zip(&reachable))
             .map(|(f, r)| LeftFrontier {
                 centroid: f.centroid,
                 cells: f.cells.len(),
                 reachable: r.is_some(),
+                widest_m: f64::from(widest_near(f)),
+                needed_m: reach.robot_radius_m,
             })
             .collect();
         self.outcome = Some(if self.given_up.iter().any(|f| f.reachable) {
@@ -133,6 +146,7 @@ impl Explorer {
         self.target = None;
         self.state = ExplorationState::ReturningHome;
         self.home_attempts = 1;
+        self.watch = StallWatch::new(progress.time_s);
         Decision::GoTo((self.home.x, self.home.y), Some(self.home.theta))
     }
 }
