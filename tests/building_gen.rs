@@ -11,7 +11,8 @@ use botlab::output::coverage::reachable_area;
 use botlab::run::scenario::Scenario;
 use botlab::run::sim::{RunOptions, run_scenario};
 use botlab::sim::arena_gen::{ArenaConfig, ArenaKind, generate};
-use botlab::sim::building_gen::{BuildingConfig, BuildingPlan, Door, generate_building};
+use botlab::sim::building_config::BuildingConfig;
+use botlab::sim::building_gen::{BuildingPlan, Door, generate_building};
 
 /// The MBot's radius, m.
 const ROBOT_RADIUS_M: f64 = 0.1;
@@ -48,9 +49,9 @@ fn free_width(grid: &OccupancyGrid, d: &Door) -> f64 {
     for y in lo.y..=hi.y {
         for x in lo.x..=hi.x {
             let c = botlab::mapping::Cell::new(x, y);
-            let Some(i) = g.index(c).filter(|&i| is_wall(grid, i)) else {
+            if g.index(c).is_none_or(|i| !is_wall(grid, i)) {
                 continue;
-            };
+            }
             let p = g.center_of(c);
             let (dx, dy) = (p.0 - d.centre.0, p.1 - d.centre.1);
             let (u, v) = (dx * d.along.0 + dy * d.along.1, dx * n.0 + dy * n.1);
@@ -83,20 +84,21 @@ fn reached(grid: &OccupancyGrid, reach: &[bool], p: (f64, f64)) -> bool {
 /// Checks one building on its grid; returns its plan and its doors' free widths on the
 /// grid.
 fn check(seed: u64, size_m: f64) -> (BuildingPlan, Vec<f64>) {
-    let cfg = building(seed, size_m);
-    let b = cfg.building;
-    let (arena, plan) = generate_building(&cfg).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    let b = BuildingConfig::default();
+    let arena =
+        generate_building(seed, size_m, 0.05, &b).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    let plan = arena.plan.clone();
     let (grid, g) = (&arena.grid, arena.grid.geometry);
     let res = g.meters_per_cell;
     let at = format!("seed {seed} ({size_m:.1} m)");
 
     // Turned within the bound, and every wall cell inside the building so turned.
     assert!(
-        arena.turn_rad.abs() <= b.max_turn_deg.to_radians() + 1e-12,
+        plan.turn_rad.abs() <= b.max_turn_deg.to_radians() + 1e-12,
         "{at}: turned {} deg",
-        arena.turn_rad.to_degrees()
+        plan.turn_rad.to_degrees()
     );
-    let (s, c) = arena.turn_rad.sin_cos();
+    let (s, c) = plan.turn_rad.sin_cos();
     let (hx, hy) = (plan.sides_m.0 / 2.0, plan.sides_m.1 / 2.0);
     assert!(
         (hx.max(hy) - size_m / 2.0).abs() < 1e-9,

@@ -33,7 +33,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use super::arena_shapes::{BORDER, Mask, Rect};
-use super::building_gen::BuildingConfig;
+use super::building_config::BuildingConfig;
 use crate::core::rng::splitmix64;
 use crate::geometry::{Pose2, point_segment_distance};
 use crate::mapping::log_odds::{LOG_ODDS_MAX, LOG_ODDS_MIN};
@@ -151,6 +151,9 @@ impl ArenaConfig {
                     ("size_m", self.size_m),
                     ("meters_per_cell", self.meters_per_cell),
                 ])?;
+                if self.size_m / self.meters_per_cell > 2000.0 {
+                    return Err("size_m / meters_per_cell must be at most 2000 cells".into());
+                }
                 return self
                     .building
                     .validate(self.size_m, self.meters_per_cell)
@@ -275,7 +278,25 @@ pub fn generate(cfg: &ArenaConfig) -> Result<Arena, String> {
     cfg.validate()?;
     match cfg.kind {
         ArenaKind::Maze => generate_maze(cfg),
-        ArenaKind::Building => super::building_gen::generate_building(cfg).map(|(a, _)| a),
+        ArenaKind::Building => {
+            let b = super::building_gen::generate_building(
+                cfg.seed,
+                cfg.size_m,
+                cfg.meters_per_cell,
+                &cfg.building,
+            )?;
+            Ok(Arena {
+                grid: b.grid,
+                start: b.start,
+                rooms: b.rooms,
+                corridors: 0,
+                doors: b.plan.doors.len(),
+                boxes: 0,
+                posts: b.plan.posts.len(),
+                partitions: b.plan.free_partitions.len(),
+                turn_rad: b.plan.turn_rad,
+            })
+        }
     }
 }
 

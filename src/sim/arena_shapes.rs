@@ -1,12 +1,18 @@
 //! Shapes the arena generators draw with (`arena_gen`'s maze, `building_gen`'s
-//! buildings) and the cell mask they paint them into: a cell takes a shape's value when
-//! its centre lies inside the shape.
+//! buildings), the cell mask they paint them into (a cell takes a shape's value when its
+//! centre lies inside the shape), and their uniform draws.
+
+use rand::RngExt;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::geometry::point_segment_distance;
 use crate::mapping::{Cell, GridGeometry};
 
 /// Cells between the grid's edge and anything painted (more than the thickest wall).
 pub(crate) const BORDER: i32 = 4;
+/// Grown onto every wall's half thickness, m, so that cell centres lying on a wall's
+/// face by construction are inside it whatever the rounding.
+pub(crate) const FACE_EPS_M: f64 = 1e-6;
 
 /// A rectangle at an angle: centre, half sides, angle (rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,6 +153,30 @@ pub(crate) fn subtract(lo: f64, hi: f64, cuts: &[(f64, f64)]) -> Vec<(f64, f64)>
             .collect();
     }
     left
+}
+
+/// Uniform draws from a generator's stream.
+pub(crate) struct Draw(pub(crate) Xoshiro256PlusPlus);
+
+impl Draw {
+    pub(crate) fn u(&mut self, lo: f64, hi: f64) -> f64 {
+        if hi > lo {
+            self.0.random_range(lo..hi)
+        } else {
+            lo
+        }
+    }
+    pub(crate) fn chance(&mut self, p: f64) -> bool {
+        self.u(0.0, 1.0) < p
+    }
+    /// A whole number in `0..=max`.
+    pub(crate) fn upto(&mut self, max: usize) -> usize {
+        (self.u(0.0, max as f64 + 1.0) as usize).min(max)
+    }
+    /// An index into `0..n` (`n > 0`).
+    pub(crate) fn index(&mut self, n: usize) -> usize {
+        (self.u(0.0, n as f64) as usize).min(n - 1)
+    }
 }
 
 #[cfg(test)]

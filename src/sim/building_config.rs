@@ -87,8 +87,15 @@ impl Default for BuildingConfig {
 
 impl BuildingConfig {
     /// Checks the values for a building of longer side `size_m` on cells of
-    /// `meters_per_cell`; the error names the field.
+    /// `meters_per_cell`; the error names the field (`ArenaConfig::validate` checks
+    /// `size_m` and `meters_per_cell` first, and prefixes the rest with `building.`).
     pub fn validate(&self, size_m: f64, meters_per_cell: f64) -> Result<(), String> {
+        // The building's size and cells (`ArenaConfig`'s fields) first, so that the
+        // bounds below are on numbers.
+        require_positive(&[("size_m", size_m), ("meters_per_cell", meters_per_cell)])?;
+        if size_m / meters_per_cell > 2000.0 {
+            return Err("size_m / meters_per_cell must be at most 2000 cells".into());
+        }
         require_positive(&[
             ("min_room_m", self.min_room_m),
             ("min_door_m", self.min_door_m),
@@ -157,12 +164,10 @@ impl BuildingConfig {
             );
         }
         if size_m / self.max_aspect < self.min_room_m {
-            return Err(
-                "size_m (its shorter side, size_m / max_aspect) must hold min_room_m".into(),
-            );
-        }
-        if !(size_m / meters_per_cell <= 2000.0) {
-            return Err("size_m / meters_per_cell must be at most 2000 cells".into());
+            return Err(format!(
+                "min_room_m must be at most the building's shortest side, size_m / max_aspect ({:.3} m)",
+                size_m / self.max_aspect
+            ));
         }
         Ok(())
     }

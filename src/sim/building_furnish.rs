@@ -3,13 +3,14 @@
 
 use std::f64::consts::PI;
 
-use super::arena_shapes::{Aabb, segment_distance};
+use super::arena_shapes::{Aabb, Draw, FACE_EPS_M, segment_distance};
 use super::building_config::BuildingConfig;
-use super::building_gen::{Door, Draw, FACE_EPS_M, Shell};
 
 /// Tries to place each item before giving it up.
 const ITEM_TRIES: usize = 12;
 
+/// A door's opening, from one end to the other, building frame.
+pub(super) type Opening = ((f64, f64), (f64, f64));
 /// A post (centre, diameter) in the building frame.
 pub(super) type Post = ((f64, f64), f64);
 /// A free-standing partition: its segment and drawn half thickness, building frame.
@@ -17,25 +18,19 @@ pub(super) type FreePartition = ((f64, f64), (f64, f64), f64);
 
 /// Step 4: the items of each room, free-standing partitions then posts, each kept
 /// `item_gap_m` from the room's walls and the other items and `door_clear_m` from the
-/// doors' openings and the start. Each is a capsule (a post's segment is a point).
+/// doors' openings and the start; `(turn, res)`: the building's turn (rad) and the cell
+/// side (m), which set how thick a partition is drawn. Each is a capsule (a post's segment is a point).
 pub(super) fn furnish(
     rooms: &[Aabb],
     start: (f64, f64),
-    doors: &[Door],
-    shell: &Shell,
+    doors: &[Opening],
+    (turn, res): (f64, f64),
     b: &BuildingConfig,
     draw: &mut Draw,
 ) -> (Vec<Post>, Vec<FreePartition>) {
-    let openings: Vec<((f64, f64), (f64, f64))> = doors
+    let openings: Vec<Opening> = doors
         .iter()
-        .map(|d| {
-            let h = d.width_m / 2.0;
-            let (c, a) = (d.centre, d.along);
-            (
-                (c.0 - h * a.0, c.1 - h * a.1),
-                (c.0 + h * a.0, c.1 + h * a.1),
-            )
-        })
+        .copied()
         .chain(std::iter::once((start, start)))
         .collect();
     let mut items: Vec<FreePartition> = Vec::new();
@@ -51,8 +46,8 @@ pub(super) fn furnish(
                     (0.0, 0.0, draw.u(b.min_post_m, b.max_post_m) / 2.0)
                 } else {
                     let angle = draw.u(0.0, PI);
-                    let (s, co) = (angle + shell.turn).sin_cos();
-                    let r = shell.res / 2.0 * (s.abs() + co.abs()) + FACE_EPS_M;
+                    let (s, co) = (angle + turn).sin_cos();
+                    let r = res / 2.0 * (s.abs() + co.abs()) + FACE_EPS_M;
                     let len = draw.u(b.min_free_partition_m, b.max_free_partition_m);
                     (len / 2.0, angle, r)
                 };

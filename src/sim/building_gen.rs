@@ -33,12 +33,11 @@
 
 use std::f64::consts::PI;
 
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::arena_gen::{Arena, ArenaConfig};
-use super::arena_shapes::{Aabb, BORDER, Mask, subtract, turned};
-pub use super::building_config::BuildingConfig;
+use super::arena_shapes::{Aabb, BORDER, Draw, FACE_EPS_M, Mask, subtract, turned};
+use super::building_config::BuildingConfig;
 use super::building_config::door_slack_m;
 use super::building_furnish::{FreePartition, Post, furnish};
 use crate::core::rng::splitmix64;
@@ -48,9 +47,6 @@ use crate::mapping::{GridGeometry, OccupancyGrid};
 
 /// Outer walls are 1 to this many cells thick.
 const MAX_OUTER_CELLS: i32 = 3;
-/// Grown onto every wall's half thickness, m, so that cell centres lying on a wall's
-/// face by construction are inside it whatever the rounding.
-pub(super) const FACE_EPS_M: f64 = 1e-6;
 
 /// A door: where it is and how wide.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,7 +83,7 @@ pub struct BuildingPlan {
 /// it (where a partition splitting it ends, so that it joins them cell to cell).
 #[derive(Clone, Copy, Debug)]
 struct Region {
-    pub(super) inside: Aabb,
+    inside: Aabb,
     far: Aabb,
 }
 
@@ -116,40 +112,16 @@ impl Partition {
     }
 }
 
-/// Draws from the building's stream.
-pub(super) struct Draw(Xoshiro256PlusPlus);
-
-impl Draw {
-    pub(super) fn u(&mut self, lo: f64, hi: f64) -> f64 {
-        if hi > lo {
-            self.0.random_range(lo..hi)
-        } else {
-            lo
-        }
-    }
-    pub(super) fn chance(&mut self, p: f64) -> bool {
-        self.u(0.0, 1.0) < p
-    }
-    /// A whole number in `0..=max`.
-    pub(super) fn upto(&mut self, max: usize) -> usize {
-        (self.u(0.0, max as f64 + 1.0) as usize).min(max)
-    }
-    /// An index into `0..n` (`n > 0`).
-    pub(super) fn index(&mut self, n: usize) -> usize {
-        (self.u(0.0, n as f64) as usize).min(n - 1)
-    }
-}
-
 /// The building's outline, building frame: its sides, turn and outer walls.
-pub(super) struct Shell {
+struct Shell {
     inside: Aabb,
-    pub(super) outer: Aabb,
-    pub(super) turn: f64,
+    outer: Aabb,
+    turn: f64,
     /// How far a cell reaches from its centre across a wall at the turn, m:
     /// `res (|cos| + |sin|) / 2`.
-    pub(super) extent: f64,
-    pub(super) res: f64,
-    pub(super) walls: Vec<Aabb>,
+    extent: f64,
+    res: f64,
+    walls: Vec<Aabb>,
 }
 
 impl Shell {
@@ -160,48 +132,52 @@ impl Shell {
     }
 }
 
-/// Generates the building of `cfg` (kind `Building`; see the file header), and its plan.
+/// A generated building.
+#[derive(Clone, Debug)]
+pub struct Building {
+    /// The world: walls at [`LOG_ODDS_MAX`], everything else free.
+    pub grid: OccupancyGrid,
+    /// Where the robot starts: a random room's centre, at a random heading.
+    pub start: Pose2,
+    /// The rooms' centres, the start's first.
+    pub rooms: Vec<(f64, f64)>,
+    /// What the grid was painted from.
+    pub plan: BuildingPlan,
+}
+
+/// Generates the building of `seed` with a longer side of `size_m` on cells of
+/// `meters_per_cell` (see the file header).
 ///
 /// # Errors
-/// The message of [`ArenaConfig::validate`], or a door that finds no room (which the
+/// The message of [`BuildingConfig::validate`], or a door that finds no room (which the
 /// validation rules out).
-pub fn generate_building(cfg: &ArenaConfig) -> Result<(Arena, BuildingPlan), String> {
-    cfg.validate()?;
-    let b = &cfg.building;
+pub fn generate_building(
+    seed: u64,
+    size_m: f64,
+    meters_per_cell: f64,
+    b: &BuildingConfig,
+) -> Result<Building, String> {
+    b.validate(size_m, meters_per_cell)?;
     let mut draw = Draw(Xoshiro256PlusPlus::seed_from_u64(splitmix64(
-        cfg.seed ^ 0xB_111D,
+        seed ^ 0xB_111D,
     )));
-    let mut shell = outline(cfg, &mut draw);
+    let mut shell = outline(size_m, meters_per_cell, b, &mut draw);
     let (mut rooms, parts) = split_rooms(&shell, b, &mut draw);
     let mut doors = Vec::new();
     for p in &parts {
         let pieces = cut_doors(p, &parts, &shell, b, &mut draw, &mut doors)
-            .map_err(|e| format!("seed {}: {e}", cfg.seed))?;
+            .map_err(|e| format!("seed {seed}: {e}"))?;
         shell.walls.extend(pieces);
     }
     let first = draw.index(rooms.len());
     rooms.swap(0, first);
     let start = rooms[0].centre();
     let heading = draw.u(-PI, PI);
-    let (posts, free_parts) = furnish(&rooms, start, &doors, &shell, b, &mut draw);
+    let openings: Vec<_> = doors.iter().map(Door::opening).collect();
+    let (turn, res) = (shell.turn, shell.res);
+    let (posts, free_parts) = furnish(&rooms, start, &openings, (turn, res), b, &mut draw);
 
-    let turn = shell.turn;
-    let grid = rasterise(&shell, &posts, &free_parts);
     let world = |p: (f64, f64)| turned(p, turn);
-    let arena = Arena {
-        grid,
-        start: {
-            let s = world(start);
-            Pose2::new(s.0, s.1, heading)
-        },
-        rooms: rooms.iter().map(|r| world(r.centre())).collect(),
-        corridors: 0,
-        doors: doors.len(),
-        boxes: 0,
-        posts: posts.len(),
-        partitions: free_parts.len(),
-        turn_rad: turn,
-    };
     let plan = BuildingPlan {
         sides_m: (
             shell.inside.hi.0 - shell.inside.lo.0,
@@ -223,18 +199,34 @@ pub fn generate_building(cfg: &ArenaConfig) -> Result<(Arena, BuildingPlan), Str
             .collect(),
         partitions: parts.len(),
     };
-    Ok((arena, plan))
+    let s = world(start);
+    Ok(Building {
+        grid: rasterise(&shell, &posts, &free_parts),
+        start: Pose2::new(s.0, s.1, heading),
+        rooms: rooms.iter().map(|r| world(r.centre())).collect(),
+        plan,
+    })
+}
+
+impl Door {
+    /// The opening, from one end to the other.
+    fn opening(&self) -> ((f64, f64), (f64, f64)) {
+        let h = self.width_m / 2.0;
+        let (c, a) = (self.centre, self.along);
+        (
+            (c.0 - h * a.0, c.1 - h * a.1),
+            (c.0 + h * a.0, c.1 + h * a.1),
+        )
+    }
 }
 
 /// Step 1: the building's sides, turn and outer walls.
-fn outline(cfg: &ArenaConfig, draw: &mut Draw) -> Shell {
-    let b = &cfg.building;
-    let res = cfg.meters_per_cell;
-    let short = cfg.size_m / draw.u(1.0, b.max_aspect);
+fn outline(size_m: f64, res: f64, b: &BuildingConfig, draw: &mut Draw) -> Shell {
+    let short = size_m / draw.u(1.0, b.max_aspect);
     let (sx, sy) = if draw.chance(0.5) {
-        (cfg.size_m, short)
+        (size_m, short)
     } else {
-        (short, cfg.size_m)
+        (short, size_m)
     };
     let turn = draw.u(-b.max_turn_deg, b.max_turn_deg).to_radians();
     let (sin, cos) = turn.sin_cos();
