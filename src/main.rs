@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use botlab::cli::args::{BenchKind, Cli, Command, Models};
-use botlab::cli::commands;
+use botlab::cli::{commands, suite};
 use botlab::config::StackOverrides;
 use botlab::run::sim::RunOptions;
 use clap::Parser;
@@ -79,22 +79,27 @@ fn main() -> ExitCode {
             worlds,
             seed,
             jobs,
+            kind,
             size_m,
             rooms,
+            shard,
+            merge,
             out,
             scenario,
-        }) => commands::explore_suite(
-            worlds,
-            seed,
-            jobs,
-            botlab::sim::arena_gen::ArenaConfig {
+        }) => match merge {
+            Some(dirs) => suite::explore_suite_merge(&dirs),
+            None => suite::explore_suite(suite::SuiteArgs {
+                worlds,
+                seed,
+                jobs,
+                kind,
                 size_m,
                 rooms,
-                ..Default::default()
-            },
-            out,
-            scenario,
-        ),
+                shard,
+                out,
+                scenario,
+            }),
+        },
         Some(Command::Config { plain }) => commands::config(plain),
         Some(Command::AstarTest { dir, repeats }) => commands::astar_test(&dir, repeats),
         Some(Command::Replay(args)) => commands::replay_log(args),

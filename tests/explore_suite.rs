@@ -14,10 +14,11 @@
 
 mod common;
 
-use botlab::eval::explore_suite::{SuiteOptions, run_suite, targets};
+use botlab::eval::explore_suite::{Shard, SuiteKind, SuiteOptions, run_suite, targets};
+use botlab::eval::suite_table::merge;
 use botlab::exploration::ExplorationState;
 use botlab::run::scenario::Scenario;
-use botlab::sim::arena_gen::ArenaConfig;
+use botlab::sim::arena_gen::{ArenaConfig, ArenaKind};
 
 #[test]
 fn twenty_generated_arenas_are_explored_without_collision_and_home_is_reached() {
@@ -26,8 +27,10 @@ fn twenty_generated_arenas_are_explored_without_collision_and_home_is_reached() 
         worlds: 20,
         seed: 1000,
         jobs,
+        kind: SuiteKind::Maze,
+        size_m: (5.0, 5.0),
+        shard: Shard::default(),
         arena: ArenaConfig {
-            size_m: 5.0,
             rooms: 3,
             max_room_m: 1.8,
             loops: 1,
@@ -42,7 +45,7 @@ fn twenty_generated_arenas_are_explored_without_collision_and_home_is_reached() 
     eprintln!("{report}");
     assert_eq!(report.rows.len(), 20);
     for r in &report.rows {
-        let (m, s) = (&r.metrics, r.arena_seed);
+        let (m, s) = (&r.metrics, r.arena.seed);
         assert_eq!(m.collisions, Some(0), "arena {s}");
         let state = m.exploration_state.unwrap();
         assert!(
@@ -123,8 +126,10 @@ fn the_suite_runs_the_given_scenarios_stack() {
         worlds: 1,
         seed: 1002,
         jobs: 1,
+        kind: SuiteKind::Maze,
+        size_m: (5.0, 5.0),
+        shard: Shard::default(),
         arena: ArenaConfig {
-            size_m: 5.0,
             rooms: 3,
             max_room_m: 1.8,
             ..Default::default()
@@ -136,4 +141,71 @@ fn the_suite_runs_the_given_scenarios_stack() {
     .expect("the suite runs");
     let m = &report.rows[0].metrics;
     assert_eq!((m.particles, m.name.as_str()), (300, "arena_1002"));
+}
+
+/// Issue 21: a suite run as two shards (each on its own "machine": its own folder) and
+/// merged prints the table of one run, row for row and mean for mean; only the wall
+/// times differ. Mixed kinds, sizes drawn from a range; runs cut to 90 s to keep it
+/// short (the rows need not be finished explorations to be compared).
+#[test]
+fn two_shards_merged_print_the_table_of_one_run() {
+    let mut base = Scenario::default_scenario();
+    base.duration_s = 90.0;
+    let opts = |shard: Shard, dir: &str| SuiteOptions {
+        worlds: 4,
+        seed: 2100,
+        jobs: 2,
+        kind: SuiteKind::Mixed,
+        size_m: (6.0, 7.0),
+        shard,
+        arena: ArenaConfig::default(),
+        base: base.clone(),
+        out_dir: common::scratch(dir),
+        progress: false,
+    };
+    let one = opts(Shard::default(), "suite_one");
+    let single = run_suite(&one).expect("the suite runs");
+    let mut dirs = Vec::new();
+    for index in 0..2 {
+        let o = opts(Shard { index, count: 2 }, &format!("suite_shard_{index}"));
+        let r = run_suite(&o).expect("the shard runs");
+        let seeds: Vec<u64> = r.rows.iter().map(|r| r.arena.seed).collect();
+        assert_eq!(seeds, [2100 + index as u64, 2102 + index as u64]);
+        dirs.push(o.out_dir);
+    }
+    let merged = merge(&dirs).expect("the shards merge");
+    let mut table = single.table();
+    // The kinds alternate by seed and the sizes come from the range, by seed alone.
+    let kinds: Vec<ArenaKind> = table.rows.iter().map(|r| r.kind).collect();
+    assert_eq!(
+        kinds,
+        [
+            ArenaKind::Maze,
+            ArenaKind::Building,
+            ArenaKind::Maze,
+            ArenaKind::Building
+        ]
+    );
+    assert!(table.rows.iter().all(|r| (6.0..=7.0).contains(&r.size_m)));
+    assert!(table.rows.windows(2).any(|w| w[0].size_m != w[1].size_m));
+    eprintln!("{table}\nmerged:\n{merged}");
+    let (mut a, mut b) = (table.rows.clone(), merged.rows.clone());
+    for r in a.iter_mut().chain(b.iter_mut()) {
+        r.wall_time_s = 0.0;
+    }
+    assert_eq!(a, b);
+    table.rows = a;
+    let mut merged = merged;
+    merged.rows = b;
+    assert_eq!(table.rows_and_means(), merged.rows_and_means());
+    // The single run's own folder merges too, and a shard alone is refused.
+    assert_eq!(
+        merge(std::slice::from_ref(&one.out_dir))
+            .unwrap()
+            .rows
+            .len(),
+        4
+    );
+    let e = merge(&dirs[..1]).unwrap_err().to_string();
+    assert!(e.contains("shards missing: 1/2"), "{e}");
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use crate::eval::explore_suite::{Shard, SuiteKind};
 use crate::lcm::udpm::UdpmUrl;
 use crate::run::hooks::Speed;
 
@@ -64,30 +65,46 @@ pub enum Command {
         #[command(flatten)]
         live: LiveArgs,
     },
-    /// Generates arenas (`sim::arena_gen`), runs the Dungeon Explorer on each (the
-    /// embedded scenario, or --scenario FILE, with only the world and start changed) and
-    /// prints one row per arena and a summary; exits 3 when a target of issue 12 is missed.
+    /// Generates worlds (`sim::arena_gen`: mazes, buildings), runs the Dungeon Explorer
+    /// on each (the embedded scenario, or --scenario FILE, with only the world and start
+    /// changed) and prints one row per world and a summary; exits 3 when a target of
+    /// issue 12 is missed. `--shard K/N` runs a slice of the suite; `--merge DIR...`
+    /// prints the table of the slices' output folders.
     ExploreSuite {
-        /// Arenas to run.
+        /// Worlds to run (in the whole suite, all shards).
         #[arg(long, default_value_t = 50, value_parser = at_least_one)]
         worlds: usize,
-        /// Seed of the first arena; arena k has seed SEED + k.
+        /// Seed of the first world; world k has seed SEED + k.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Runs at once (default: the cores available).
         #[arg(long, value_parser = at_least_one)]
         jobs: Option<usize>,
-        /// Side of each square arena, m (the stack's map is 10 m).
-        #[arg(long, default_value_t = 8.0, value_parser = positive_metres)]
-        size_m: f64,
-        /// Rooms per arena (fewer when they do not fit).
-        #[arg(long, default_value_t = 6, value_parser = at_least_one)]
-        rooms: usize,
-        /// Output directory: each arena's outputs in DIR/arena_<seed>.
+        /// Which worlds: mixed makes the even seeds mazes and the odd ones buildings.
+        #[arg(long, value_enum, default_value_t)]
+        kind: SuiteKind,
+        /// Size of each world, m (a maze's side, a building's longer side): one value, or
+        /// a range A..B from which each world's size is drawn by its seed (the stack's map
+        /// is 10 m).
+        #[arg(long, default_value = "8", value_parser = parse_size_range)]
+        size_m: (f64, f64),
+        /// Rooms per maze (fewer when they do not fit; default 6); mazes only.
+        #[arg(long, value_parser = at_least_one)]
+        rooms: Option<usize>,
+        /// Runs only the K-th of N slices of the suite (world k when k mod N = K), its
+        /// rows in --out; `--merge` prints the whole table from the N folders.
+        #[arg(long, value_parser = Shard::parse)]
+        shard: Option<Shard>,
+        /// Prints the table of the shards whose output folders are given, as one run of
+        /// the whole suite prints it, and runs nothing.
+        #[arg(long, num_args = 1.., value_name = "DIR", conflicts_with_all = ["shard", "scenario", "jobs"])]
+        merge: Option<Vec<PathBuf>>,
+        /// Output directory: each world's outputs in DIR/arena_<seed>, the rows in
+        /// DIR/suite_rows_K_of_N.ron.
         #[arg(long, default_value = "out/explore_suite")]
         out: PathBuf,
         /// An exploring scenario whose stack, robot, lidar, odometry noise, duration and
-        /// seed every arena uses (its world and start are replaced; default: the
+        /// seed every world uses (its world and start are replaced; default: the
         /// embedded scenarios/dungeon_explorer.ron).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -327,6 +344,16 @@ pub fn parse_point(s: &str) -> Result<(f64, f64), String> {
         .ok_or_else(|| format!("`{s}`: expected X,Y"))?;
     let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
     Ok((p(x)?, p(y)?))
+}
+
+/// `--size-m`: metres, `A` or `A..B` (`0 < A <= B`).
+pub fn parse_size_range(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = s.split_once("..").unwrap_or((s, s));
+    let (a, b) = (positive_metres(a.trim())?, positive_metres(b.trim())?);
+    if a > b {
+        return Err(format!("`{s}`: the range's low end is above its high end"));
+    }
+    Ok((a, b))
 }
 
 /// A count flag: a whole number of at least 1 (`--particles 0` is refused at the flag).

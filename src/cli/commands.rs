@@ -369,56 +369,6 @@ pub fn plan(
     }
 }
 
-/// `botlab explore-suite`: the Dungeon Explorer on generated arenas; exit 3 when a
-/// target is missed.
-pub fn explore_suite(
-    worlds: usize,
-    seed: u64,
-    jobs: Option<usize>,
-    arena: crate::sim::arena_gen::ArenaConfig,
-    out: PathBuf,
-    scenario: Option<PathBuf>,
-) -> Result<ExitCode> {
-    use crate::control::task::Task;
-    use crate::eval::explore_suite::{HEADER, SuiteOptions, run_suite};
-    arena
-        .validate()
-        .map_err(anyhow::Error::msg)
-        .context("--size-m / --rooms")?;
-    let base = match &scenario {
-        Some(p) => {
-            let s = Scenario::load(p)?;
-            if s.task != Task::Explore || s.prior_map.is_some() {
-                anyhow::bail!(
-                    "--scenario {}: the suite needs an exploring scenario (task: Explore) \
-                     with no prior_map",
-                    p.display()
-                );
-            }
-            s
-        }
-        None => Scenario::default_scenario(),
-    };
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    eprintln!("{HEADER}  (as runs finish)");
-    let report = run_suite(&SuiteOptions {
-        worlds,
-        seed,
-        jobs,
-        arena,
-        base,
-        out_dir: out.clone(),
-        progress: true,
-    })?;
-    print!("{report}");
-    println!("outputs in {}", out.display());
-    Ok(if report.missed_targets().is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(exit::TASK_FAILED)
-    })
-}
-
 /// `botlab astar-test`: the course suite, printed like the course's test.
 pub fn astar_test(dir: &Path, repeats: usize) -> Result<ExitCode> {
     use crate::eval::course_suite::{SuiteOptions, run_suite_with};

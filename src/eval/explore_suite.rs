@@ -1,10 +1,16 @@
-//! `botlab explore-suite`: the Dungeon Explorer on generated arenas it was never tuned
-//! to. Arena `k` (0-based) of a suite with seed `S` is `arena_gen` with seed `S + k`;
+//! `botlab explore-suite`: the Dungeon Explorer on generated worlds it was never tuned
+//! to. World `k` (0-based) of a suite with seed `S` is `arena_gen` with seed `S + k`, of
+//! the suite's kind (mazes, buildings, or both: `Mixed` makes the even seeds mazes and
+//! the odd ones buildings) and a size drawn from the suite's range by its seed alone;
 //! each runs a base scenario (`scenarios/dungeon_explorer.ron` unless told otherwise)
-//! with only the world and the start changed, its outputs in `DIR/arena_<seed>/`. Runs are spread over `jobs` worker
-//! threads taking the next arena in turn; each run depends only on its arena and the
-//! scenario's seed, and rows are kept in arena order, so the table is the same whatever
-//! `jobs` is (only the wall times differ).
+//! with only the world and the start changed, its outputs in `DIR/arena_<seed>/`.
+//!
+//! Runs are spread over `jobs` worker threads taking the next world in turn; each run
+//! depends only on its world and the scenario's seed, and rows are kept in suite order,
+//! so the table is the same whatever `jobs` is (only the wall times differ). A shard
+//! `K/N` runs the worlds `k` with `k mod N = K`, so N machines running the N shards of
+//! one suite and a merge of their folders (`suite_table::merge`) print the table of one
+//! machine.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -12,12 +18,14 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Result;
+use serde::{Deserialize, Serialize};
 
-use crate::exploration::ExplorationState;
+use super::suite_table::{RowLine, RowsFile, SuiteRecord, SuiteSet, SuiteTable};
+use crate::core::rng::splitmix64;
 use crate::output::report::Metrics;
 use crate::run::scenario::{Scenario, WorldSource};
 use crate::run::sim::{RunOptions, run_scenario};
-use crate::sim::arena_gen::{Arena, ArenaConfig, generate};
+use crate::sim::arena_gen::{Arena, ArenaConfig, ArenaKind, generate};
 
 /// What the issue asks of every arena and of the suite (issue 12).
 pub mod targets {
@@ -37,31 +45,155 @@ pub mod targets {
     pub const WRONG_EACH: f64 = 0.01;
 }
 
+/// Which worlds a suite generates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum SuiteKind {
+    /// Rooms and corridors carved out of rock (`arena_gen`'s maze).
+    #[default]
+    Maze,
+    /// Buildings cut into rooms by partitions with doors (`building_gen`).
+    Building,
+    /// Mazes on even seeds, buildings on odd ones.
+    Mixed,
+}
+
+impl SuiteKind {
+    /// The kind of the world of `seed`.
+    pub fn of_seed(self, seed: u64) -> ArenaKind {
+        match self {
+            Self::Maze => ArenaKind::Maze,
+            Self::Building => ArenaKind::Building,
+            Self::Mixed if seed % 2 == 0 => ArenaKind::Maze,
+            Self::Mixed => ArenaKind::Building,
+        }
+    }
+}
+
+/// A slice of a suite: the worlds `k` with `k mod count = index`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    /// Which slice, `0..count`.
+    pub index: usize,
+    /// Slices in all.
+    pub count: usize,
+}
+
+impl Default for Shard {
+    fn default() -> Self {
+        Self { index: 0, count: 1 }
+    }
+}
+
+impl Shard {
+    /// Parses `K/N` (`0 <= K < N`).
+    ///
+    /// # Errors
+    /// Anything else, said.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}`: expected K/N, e.g. 0/4"))?;
+        let num = |v: &str| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|e| format!("`{s}`: `{v}` {e}"))
+        };
+        let (index, count) = (num(k)?, num(n)?);
+        if index >= count {
+            return Err(format!("`{s}`: K must be in 0..N (N = {count})"));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// Whether world `k` of the suite is in this slice.
+    pub fn holds(&self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+/// The size of the world of `seed` in `range` (m): the low end when the range is one
+/// value, else drawn from the seed alone, to the centimetre.
+pub fn size_of_seed(seed: u64, range: (f64, f64)) -> f64 {
+    let (lo, hi) = range;
+    if hi <= lo {
+        return lo;
+    }
+    let u = (splitmix64(seed ^ 0x5_12E) >> 11) as f64 / (1u64 << 53) as f64;
+    (100.0 * (lo + (hi - lo) * u)).round() / 100.0
+}
+
 /// The suite's parameters.
 #[derive(Clone, Debug)]
 pub struct SuiteOptions {
-    /// Arenas to generate and run.
+    /// Worlds to generate and run (in the whole suite, all shards).
     pub worlds: usize,
-    /// Seed of the first arena (the others follow).
+    /// Seed of the first world (the others follow).
     pub seed: u64,
     /// Runs at once.
     pub jobs: usize,
-    /// The arenas' parameters (their seed is replaced).
+    /// Which worlds.
+    pub kind: SuiteKind,
+    /// The worlds' size range (`ArenaConfig::size_m`), m: one value when both ends are
+    /// equal.
+    pub size_m: (f64, f64),
+    /// The worlds' parameters: the maze fields for mazes, `building` for buildings (kind,
+    /// seed and size are replaced).
     pub arena: ArenaConfig,
-    /// The scenario each arena runs with its world and start replaced: its stack, robot,
+    /// The slice of the suite to run (all of it by default).
+    pub shard: Shard,
+    /// The scenario each world runs with its world and start replaced: its stack, robot,
     /// lidar, odometry noise, duration and seed (the embedded Dungeon Explorer by default).
     pub base: Scenario,
-    /// Where each arena's outputs go (`DIR/arena_<seed>`).
+    /// Where each world's outputs go (`DIR/arena_<seed>`), and the rows file.
     pub out_dir: PathBuf,
     /// Print each row as its run ends (to stderr, in finishing order).
     pub progress: bool,
 }
 
-/// One arena's figures.
+impl SuiteOptions {
+    /// The world `k` (0-based) of the suite.
+    pub fn arena(&self, k: usize) -> ArenaConfig {
+        let seed = self.seed.wrapping_add(k as u64);
+        let size_m = size_of_seed(seed, self.size_m);
+        match self.kind.of_seed(seed) {
+            ArenaKind::Maze => ArenaConfig {
+                kind: ArenaKind::Maze,
+                seed,
+                size_m,
+                building: Default::default(),
+                ..self.arena
+            },
+            ArenaKind::Building => ArenaConfig {
+                kind: ArenaKind::Building,
+                seed,
+                size_m,
+                meters_per_cell: self.arena.meters_per_cell,
+                building: self.arena.building,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// The suite's seeded set (what its shards share).
+    pub fn set(&self) -> SuiteSet {
+        SuiteSet {
+            worlds: self.worlds,
+            seed: self.seed,
+            kind: self.kind,
+            size_m: self.size_m,
+            scenario: (self.base.name.clone(), self.base.seed),
+        }
+    }
+}
+
+/// One world's figures.
 #[derive(Clone, Debug)]
 pub struct SuiteRow {
-    /// The arena's seed.
-    pub arena_seed: u64,
+    /// Its place in the suite (0-based).
+    pub index: usize,
+    /// Its parameters.
+    pub arena: ArenaConfig,
     /// Rooms in it.
     pub rooms: usize,
     /// The run's figures.
@@ -69,32 +201,71 @@ pub struct SuiteRow {
 }
 
 impl SuiteRow {
-    fn explored(&self) -> f64 {
-        self.metrics.explored_fraction.unwrap_or(0.0)
+    /// The world's seed.
+    pub fn arena_seed(&self) -> u64 {
+        self.arena.seed
     }
-    fn home(&self) -> f64 {
-        self.metrics.home_error_m.unwrap_or(f64::INFINITY)
-    }
-    fn pose_max(&self) -> f64 {
-        self.metrics.pose_error_max_m.unwrap_or(f64::INFINITY)
-    }
-    fn wrong(&self) -> f64 {
-        self.metrics.wrong_cell_fraction.unwrap_or(1.0)
+
+    /// The row as the table prints it.
+    pub fn record(&self) -> SuiteRecord {
+        let m = &self.metrics;
+        SuiteRecord {
+            index: self.index,
+            arena_seed: self.arena.seed,
+            kind: self.arena.kind,
+            size_m: self.arena.size_m,
+            rooms: self.rooms,
+            exploration_state: m.exploration_state,
+            explored_fraction: m.explored_fraction,
+            home_error_m: m.home_error_m,
+            collisions: m.collisions,
+            sim_time_s: m.sim_time_s,
+            wall_time_s: m.wall_time_s,
+            pose_error_mean_m: m.pose_error_mean_m,
+            pose_error_max_m: m.pose_error_max_m,
+            heading_error_mean_deg: m.heading_error_mean_deg,
+            wrong_cell_fraction: m.wrong_cell_fraction,
+        }
     }
 }
 
-/// The suite's rows, in arena order, and its wall time.
+/// The rows of the suite (or of its shard), in suite order, and its wall time.
 #[derive(Clone, Debug)]
 pub struct SuiteReport {
-    /// One row per arena.
+    /// One row per world run.
     pub rows: Vec<SuiteRow>,
     /// Wall time of the whole suite, s.
     pub wall_time_s: f64,
     /// Runs at once.
     pub jobs: usize,
+    /// The slice run.
+    pub shard: Shard,
 }
 
-/// The scenario of one arena: `base`, with the arena's world and start.
+impl SuiteReport {
+    /// The table of the rows.
+    pub fn table(&self) -> SuiteTable {
+        SuiteTable {
+            rows: self.rows.iter().map(SuiteRow::record).collect(),
+            wall_time_s: self.wall_time_s,
+            jobs: self.jobs,
+            shards: 1,
+        }
+    }
+
+    /// The targets missed, each as a line (empty: all met).
+    pub fn missed_targets(&self) -> Vec<String> {
+        self.table().missed_targets()
+    }
+}
+
+impl fmt::Display for SuiteReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.table())
+    }
+}
+
+/// The scenario of one world: `base`, with the world and its start.
 pub fn arena_scenario(base: &Scenario, arena: &ArenaConfig) -> Result<(Scenario, Arena)> {
     let generated = generate(arena).map_err(anyhow::Error::msg)?;
     let mut s = base.clone();
@@ -104,31 +275,34 @@ pub fn arena_scenario(base: &Scenario, arena: &ArenaConfig) -> Result<(Scenario,
     Ok((s, generated))
 }
 
-/// Runs the suite.
+/// Runs the suite's shard (all of it by default) and writes its rows file into
+/// `out_dir`.
 ///
 /// # Errors
-/// The first arena whose generation or run failed (setting up, writing outputs).
+/// The first world whose generation or run failed (setting up, writing outputs), or
+/// the rows file could not be written.
 pub fn run_suite(opts: &SuiteOptions) -> Result<SuiteReport> {
     let started = std::time::Instant::now();
+    let mine: Vec<usize> = (0..opts.worlds).filter(|&k| opts.shard.holds(k)).collect();
     let next = AtomicUsize::new(0);
     let rows: Mutex<Vec<Option<Result<SuiteRow>>>> =
-        Mutex::new((0..opts.worlds).map(|_| None).collect());
-    let jobs = opts.jobs.clamp(1, opts.worlds.max(1));
+        Mutex::new((0..mine.len()).map(|_| None).collect());
+    let jobs = opts.jobs.clamp(1, mine.len().max(1));
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
                 loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= opts.worlds {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= mine.len() {
                         break;
                     }
-                    let row = run_one(opts, k);
+                    let row = run_one(opts, mine[i]);
                     if opts.progress
                         && let Ok(r) = &row
                     {
-                        eprintln!("{}", RowLine(r));
+                        eprintln!("{}", RowLine(&r.record()));
                     }
-                    rows.lock().expect("no worker panicked")[k] = Some(row);
+                    rows.lock().expect("no worker panicked")[i] = Some(row);
                 }
             });
         }
@@ -137,20 +311,27 @@ pub fn run_suite(opts: &SuiteOptions) -> Result<SuiteReport> {
         .into_inner()
         .expect("no worker panicked")
         .into_iter()
-        .map(|r| r.expect("every arena ran"))
+        .map(|r| r.expect("every world ran"))
         .collect::<Result<Vec<_>>>()?;
-    Ok(SuiteReport {
+    let report = SuiteReport {
         rows,
         wall_time_s: started.elapsed().as_secs_f64(),
         jobs,
-    })
+        shard: opts.shard,
+    };
+    RowsFile {
+        set: opts.set(),
+        shard: opts.shard,
+        rows: report.table().rows,
+        wall_time_s: report.wall_time_s,
+        jobs,
+    }
+    .write(&opts.out_dir)?;
+    Ok(report)
 }
 
 fn run_one(opts: &SuiteOptions, k: usize) -> Result<SuiteRow> {
-    let arena = ArenaConfig {
-        seed: opts.seed.wrapping_add(k as u64),
-        ..opts.arena
-    };
+    let arena = opts.arena(k);
     let (scenario, generated) = arena_scenario(&opts.base, &arena)?;
     let dir = opts.out_dir.join(&scenario.name);
     let metrics = run_scenario(
@@ -163,153 +344,9 @@ fn run_one(opts: &SuiteOptions, k: usize) -> Result<SuiteRow> {
     // The true world beside the map, to compare (`botlab plan` reads it too).
     crate::mapping::map_file::write_map(&generated.grid, &dir.join("world.map"))?;
     Ok(SuiteRow {
-        arena_seed: arena.seed,
+        index: k,
+        arena,
         rooms: generated.rooms.len(),
         metrics,
     })
-}
-
-/// The header of the table.
-pub const HEADER: &str = "arena   rooms  state                 explored  home_m  coll  sim_s   wall_s  pose_mean_m  pose_max_m  wrong_%";
-
-/// One row of the table.
-pub struct RowLine<'a>(pub &'a SuiteRow);
-
-impl fmt::Display for RowLine<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let r = self.0;
-        let m = &r.metrics;
-        let state = m
-            .exploration_state
-            .map_or("-".to_string(), |s| format!("{s:?}"));
-        write!(
-            f,
-            "{:<7} {:>5}  {:<21} {:>7.1}%  {:>6.4}  {:>4}  {:>6.1}  {:>6.1}  {:>11.4}  {:>10.4}  {:>7.2}",
-            r.arena_seed,
-            r.rooms,
-            state,
-            100.0 * r.explored(),
-            r.home(),
-            m.collisions.unwrap_or(0),
-            m.sim_time_s,
-            m.wall_time_s,
-            m.pose_error_mean_m.unwrap_or(f64::NAN),
-            r.pose_max(),
-            100.0 * r.wrong()
-        )
-    }
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 { f64::NAN } else { s / n as f64 }
-}
-
-fn max(v: impl Iterator<Item = f64>) -> f64 {
-    v.fold(f64::NEG_INFINITY, f64::max)
-}
-
-impl SuiteReport {
-    /// Mean explored share.
-    pub fn explored_mean(&self) -> f64 {
-        mean(self.rows.iter().map(SuiteRow::explored))
-    }
-
-    /// The targets missed, each as a line (empty: all met).
-    pub fn missed_targets(&self) -> Vec<String> {
-        use targets::*;
-        let mut out = Vec::new();
-        for r in &self.rows {
-            let s = r.arena_seed;
-            if r.explored() < EXPLORED_EACH {
-                out.push(format!("arena {s}: explored {:.1} %", 100.0 * r.explored()));
-            }
-            if r.metrics.collisions.unwrap_or(0) > 0 {
-                out.push(format!("arena {s}: {:?} collisions", r.metrics.collisions));
-            }
-            if r.home() > HOME_EACH_M {
-                out.push(format!("arena {s}: home error {:.4} m", r.home()));
-            }
-            if r.pose_max() > POSE_MAX_M {
-                out.push(format!("arena {s}: pose error max {:.4} m", r.pose_max()));
-            }
-            if r.wrong() > WRONG_EACH {
-                out.push(format!("arena {s}: wrong cells {:.2} %", 100.0 * r.wrong()));
-            }
-        }
-        let home_mean = mean(self.rows.iter().map(SuiteRow::home));
-        let pose_mean = mean(self.rows.iter().filter_map(|r| r.metrics.pose_error_mean_m));
-        if self.explored_mean() < EXPLORED_MEAN {
-            out.push(format!(
-                "mean explored {:.2} %",
-                100.0 * self.explored_mean()
-            ));
-        }
-        if home_mean > HOME_MEAN_M {
-            out.push(format!("mean home error {home_mean:.4} m"));
-        }
-        if pose_mean > POSE_MEAN_M {
-            out.push(format!("mean pose error {pose_mean:.4} m"));
-        }
-        out
-    }
-}
-
-impl fmt::Display for SuiteReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "{HEADER}")?;
-        for r in &self.rows {
-            writeln!(f, "{}", RowLine(r))?;
-        }
-        let rows = &self.rows;
-        let completed = rows
-            .iter()
-            .filter(|r| r.metrics.exploration_state == Some(ExplorationState::Completed))
-            .count();
-        let mut sim: Vec<f64> = rows.iter().map(|r| r.metrics.sim_time_s).collect();
-        sim.sort_by(f64::total_cmp);
-        let median = sim.get(sim.len() / 2).copied().unwrap_or(f64::NAN);
-        writeln!(
-            f,
-            "{} arenas, {completed} Completed; explored mean {:.2} %, min {:.2} %; home error mean {:.4} m, max {:.4} m; collisions {}",
-            rows.len(),
-            100.0 * self.explored_mean(),
-            100.0
-                * rows
-                    .iter()
-                    .map(SuiteRow::explored)
-                    .fold(f64::INFINITY, f64::min),
-            mean(rows.iter().map(SuiteRow::home)),
-            max(rows.iter().map(SuiteRow::home)),
-            rows.iter()
-                .map(|r| r.metrics.collisions.unwrap_or(0))
-                .sum::<u64>()
-        )?;
-        writeln!(
-            f,
-            "pose error mean {:.4} m, max {:.4} m; heading error mean {:.2} deg; wrong cells mean {:.3} %, max {:.3} %",
-            mean(rows.iter().filter_map(|r| r.metrics.pose_error_mean_m)),
-            max(rows.iter().map(SuiteRow::pose_max)),
-            mean(rows.iter().filter_map(|r| r.metrics.heading_error_mean_deg)),
-            100.0 * mean(rows.iter().map(SuiteRow::wrong)),
-            100.0 * max(rows.iter().map(SuiteRow::wrong))
-        )?;
-        writeln!(
-            f,
-            "sim time median {median:.1} s, worst {:.1} s; suite wall time {:.1} s on {} jobs",
-            sim.last().copied().unwrap_or(f64::NAN),
-            self.wall_time_s,
-            self.jobs
-        )?;
-        let missed = self.missed_targets();
-        if missed.is_empty() {
-            writeln!(f, "targets: all met")
-        } else {
-            writeln!(f, "targets missed ({}):", missed.len())?;
-            for m in missed {
-                writeln!(f, "  {m}")?;
-            }
-            Ok(())
-        }
-    }
 }
