@@ -208,4 +208,17 @@ fn two_shards_merged_print_the_table_of_one_run() {
     );
     let e = merge(&dirs[..1]).unwrap_err().to_string();
     assert!(e.contains("shards missing: 1/2"), "{e}");
+    // Shards of another suite are refused, naming what differs.
+    let other = opts(Shard { index: 1, count: 2 }, "suite_other");
+    let mut other = SuiteOptions {
+        seed: 2200,
+        ..other
+    };
+    other.base.stack.filter.particles += 1;
+    other.worlds = 2;
+    run_suite(&other).expect("the other suite runs");
+    let e = merge(&[dirs[0].clone(), other.out_dir])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("worlds, seed, scenario differ"), "{e}");
 }

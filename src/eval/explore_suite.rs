@@ -182,7 +182,7 @@ impl SuiteOptions {
             seed: self.seed,
             kind: self.kind,
             size_m: self.size_m,
-            scenario: (self.base.name.clone(), self.base.seed),
+            scenario: ron::to_string(&self.base).unwrap_or_default(),
         }
     }
 }

@@ -95,8 +95,25 @@ pub struct SuiteSet {
     pub kind: SuiteKind,
     /// Their size range, m.
     pub size_m: (f64, f64),
-    /// The base scenario's name and seed.
-    pub scenario: (String, u64),
+    /// The base scenario, as RON (its stack, robot, sensors, duration and seed).
+    pub scenario: String,
+}
+
+impl SuiteSet {
+    /// What differs between `self` and `other`, as the fields' names.
+    fn differences(&self, other: &Self) -> Vec<&'static str> {
+        [
+            ("worlds", self.worlds != other.worlds),
+            ("seed", self.seed != other.seed),
+            ("kind", self.kind != other.kind),
+            ("size_m", self.size_m != other.size_m),
+            ("scenario", self.scenario != other.scenario),
+        ]
+        .into_iter()
+        .filter(|(_, d)| *d)
+        .map(|(n, _)| n)
+        .collect()
+    }
 }
 
 impl RowsFile {
@@ -179,15 +196,17 @@ pub fn merge(dirs: &[PathBuf]) -> Result<SuiteTable> {
     let count = first.shard.count;
     let mut seen = vec![false; count];
     for f in &files {
-        if f.set != first.set || f.shard.count != count {
+        let mut differ = f.set.differences(&first.set);
+        if f.shard.count != count {
+            differ.push("shard count");
+        }
+        if !differ.is_empty() {
             bail!(
-                "--merge: shard {} of {} ({:?}) is not of the same suite as shard {} of {} ({:?})",
+                "--merge: shard {}/{} is not of the same suite as shard {}/{count}: its {} differ",
                 f.shard.index,
                 f.shard.count,
-                f.set,
                 first.shard.index,
-                count,
-                first.set
+                differ.join(", ")
             );
         }
         if std::mem::replace(&mut seen[f.shard.index], true) {
