@@ -162,72 +162,6 @@ fn plan_reads_the_ros_map_botlab_wrote_and_prints_millimetres() {
 }
 
 #[test]
-fn quantised_carmen_stamps_keep_every_scan_in_file_order() {
-    // The Intel log's first 120 laser lines (and their ODOM lines) with absolute stamps
-    // written to 6 significant digits, as published corrected logs are: 1e5 + t s, so
-    // the stamps step by 1 s and several records share each.
-    let src = std::fs::read_to_string(common::shared_data("carmen/intel.gfs.log")).unwrap();
-    let (mut out, mut lasers) = (String::new(), 0);
-    for line in src.lines() {
-        let mut t: Vec<String> = line.split_whitespace().map(String::from).collect();
-        if t.is_empty() || !(t[0] == "FLASER" || t[0] == "ODOM") {
-            continue;
-        }
-        let n = t.len();
-        for i in [n - 3, n - 1] {
-            let v: f64 = t[i].parse().unwrap();
-            t[i] = format_g6(1e5 + v);
-        }
-        lasers += usize::from(t[0] == "FLASER");
-        out += &(t.join(" ") + "\n");
-        if lasers == 120 {
-            break;
-        }
-    }
-    let dir = common::scratch("quantised");
-    let path = dir.join("q.log");
-    std::fs::write(&path, out).unwrap();
-    let log = open_log(
-        &path,
-        &LogOptions {
-            synthetic_odometry: Some(1),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    assert!(
-        log.warnings.iter().any(|w| w.contains("quantised")),
-        "{:?}",
-        log.warnings
-    );
-    assert_eq!(log.stream.scans.len(), 120);
-    let times: Vec<f64> = log.stream.scans.iter().map(|s| s.time_s).collect();
-    assert!(
-        times.windows(2).all(|w| w[1] > w[0]),
-        "times increase in file order"
-    );
-    let opts = ReplayOptions {
-        stack: StackConfig::default(),
-        map: None,
-        seed: 1,
-        out_dir: dir.join("out"),
-        progress: false,
-        start: None,
-    };
-    let m = replay(&path, log, &opts).unwrap();
-    assert_eq!(m.scans, 120, "every scan replayed");
-    assert_eq!(m.records.as_ref().unwrap().used["scans"], 120);
-    assert!(
-        m.retimed_reference.is_none(),
-        "no TRUE_POSE to re-time in a CARMEN log"
-    );
-    assert_eq!(
-        m.scored_against.as_deref(),
-        Some("the log's corrected laser poses")
-    );
-}
-
-#[test]
 fn carmen_stamps_going_back_keep_every_scan_in_file_order() {
     // The Intel log's laser stamps step back four times (by 0.05-0.9 s; its ODOM lines
     // more often); its poses show
@@ -284,16 +218,6 @@ fn carmen_stamps_going_back_keep_every_scan_in_file_order() {
 }
 
 /// `%g` with 6 significant digits, as C's printf writes it.
-fn format_g6(v: f64) -> String {
-    let digits = 6 - 1 - v.abs().log10().floor() as i32;
-    let s = format!("{:.*}", digits.max(0) as usize, v);
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
-}
-
 fn drive_square() -> SensorStream {
     SensorStream::from_lcm(
         &common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log"),

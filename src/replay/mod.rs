@@ -3,6 +3,7 @@
 
 pub mod carmen;
 mod carmen_lines;
+pub mod carmen_quantised;
 pub mod carmen_stream;
 pub mod carmen_times;
 pub mod open;

@@ -11,8 +11,9 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::carmen::{CarmenLog, read_carmen};
+use super::carmen_quantised::derive_quantised_times;
 use super::carmen_stream::{carmen_stream, sorted_laser_poses};
-use super::carmen_times::{derive_backward_times, derive_quantised_times};
+use super::carmen_times::derive_backward_times;
 use super::recording::read_recording;
 use super::stream::{ScanTiming, SensorStream};
 use super::synthetic_odometry::{SyntheticOdometryConfig, synthesize_odometry};

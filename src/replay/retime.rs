@@ -1,6 +1,7 @@
 //! Re-timing: a fixed-rate sensor whose messages were stamped on arrival, in bursts
-//! ([`retime_bursts`]), and records stamped before one logged earlier
-//! ([`retime_backward`]).
+//! ([`retime_bursts`]), records stamped before one logged earlier
+//! ([`retime_backward`]), and stamps written with too few digits ([`spread_quantised`],
+//! [`place_between`]).
 //!
 //! Bursts.//!
 //! The drive-square log's motion capture runs at 100 Hz, but its TRUE_POSE messages
@@ -99,6 +100,108 @@ pub fn retime_bursts(track: &mut [StampedPose], window: usize) {
     for i in (0..n - 1).rev() {
         track[i].t = arrivals[i].min(track[i + 1].t - period);
     }
+}
+
+/// Each stamp raised to the largest before it: a record stamped below one logged
+/// earlier (CARMEN writes 0 for some) counts as on that one's stamp.
+pub fn running_max(stamps: &[f64]) -> Vec<f64> {
+    let mut level = f64::NEG_INFINITY;
+    (stamps.iter())
+        .map(|&t| {
+            level = level.max(t);
+            level
+        })
+        .collect()
+}
+
+/// The median of `v` (the upper one of an even count); `None` when empty.
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
+}
+
+/// Times for quantised `stamps` in file order: a run of equal stamps (stamps below the
+/// largest so far counting as it) that lies between two changes of stamp spans exactly
+/// one step, so its records are spread evenly over it; the partial runs at either end
+/// take the mean spacing of those. Returns the times and that mean spacing, s; with
+/// fewer than two changes there is none to measure, and the records are `nominal_s`
+/// apart (ending at the second stamp's start when there is one), `None`.
+pub fn spread_quantised(stamps: &[f64], nominal_s: f64) -> (Vec<f64>, Option<f64>) {
+    // Runs of equal levels: (first index, length, level).
+    let mut runs: Vec<(usize, usize, f64)> = Vec::new();
+    for (i, level) in running_max(stamps).into_iter().enumerate() {
+        match runs.last_mut() {
+            Some(r) if r.2 == level => r.1 += 1,
+            _ => runs.push((i, 1, level)),
+        }
+    }
+    let mut times = vec![0.0; stamps.len()];
+    if runs.len() < 3 {
+        let base = match runs.as_slice() {
+            [first, second] => second.2 - first.1 as f64 * nominal_s,
+            [only] => only.2,
+            _ => 0.0,
+        };
+        for (i, t) in times.iter_mut().enumerate() {
+            *t = base + i as f64 * nominal_s;
+        }
+        return (times, None);
+    }
+    let last = runs.len() - 1;
+    let inner: usize = runs[1..last].iter().map(|r| r.1).sum();
+    let mean = (runs[last].2 - runs[1].2) / inner as f64;
+    for (k, &(first, n, level)) in runs.iter().enumerate() {
+        for j in 0..n {
+            times[first + j] = match k {
+                0 => runs[1].2 - (n - j) as f64 * mean,
+                _ if k == last => level + j as f64 * mean,
+                _ => level + j as f64 * (runs[k + 1].2 - level) / n as f64,
+            };
+        }
+    }
+    (times, Some(mean))
+}
+
+/// Times for the records at `lines` (file order) placed between a clock's records (at
+/// `clock_lines`, times `clock_times` non-decreasing): the `n` records between two
+/// clock records evenly, `1/(n+1)` of the way apart; those before the first or after the
+/// last at the clock's median step (`fallback_s` with fewer than two clock records).
+pub fn place_between(
+    clock_lines: &[usize],
+    clock_times: &[f64],
+    lines: &[usize],
+    fallback_s: f64,
+) -> Vec<f64> {
+    let step = median(
+        (clock_times.windows(2))
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d > 0.0)
+            .collect(),
+    )
+    .unwrap_or(fallback_s);
+    // The index of the clock record after each record.
+    let after: Vec<usize> = (lines.iter())
+        .map(|&l| clock_lines.partition_point(|&c| c < l))
+        .collect();
+    let mut times = Vec::with_capacity(lines.len());
+    let mut i = 0;
+    while i < after.len() {
+        let b = after[i];
+        let n = after[i..].iter().take_while(|&&x| x == b).count();
+        for k in 1..=n {
+            times.push(match (b.checked_sub(1), clock_times.get(b)) {
+                (Some(a), Some(&tb)) => {
+                    let ta = clock_times[a];
+                    ta + k as f64 * (tb - ta) / (n + 1) as f64
+                }
+                (Some(a), None) => clock_times[a] + k as f64 * step,
+                (None, Some(&tb)) => tb - (n + 1 - k) as f64 * step,
+                (None, None) => k as f64 * fallback_s,
+            });
+        }
+        i += n;
+    }
+    times
 }
 
 #[cfg(test)]
