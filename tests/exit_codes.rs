@@ -46,18 +46,29 @@ fn prefill_stale(out: &Path) {
 /// Runs botlab with `args`, lets it work for 4 s, sends it `signal` (`-INT`, `-TERM`)
 /// and returns what it printed and how it exited.
 fn interrupted(args: &[std::ffi::OsString], signal: &str) -> std::process::Output {
-    let child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+    let child = spawn(args);
+    std::thread::sleep(Duration::from_secs(4));
+    send(signal, &child);
+    child.wait_with_output().unwrap()
+}
+
+/// botlab started with `args`, its stdout and stderr piped.
+fn spawn(args: &[std::ffi::OsString]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(args)
         .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
-        .expect("botlab starts");
-    std::thread::sleep(Duration::from_secs(4));
+        .expect("botlab starts")
+}
+
+/// Sends `signal` (`-INT`, `-TERM`) to `child`.
+fn send(signal: &str, child: &std::process::Child) {
     let kill = Command::new("kill")
         .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(kill.success());
-    child.wait_with_output().unwrap()
 }
 
 fn metrics(out: &Path) -> serde_json::Value {
@@ -96,14 +107,21 @@ fn assert_no_stale_files(out: &Path, name: &str) {
     }
 }
 
-#[test]
-fn ctrl_c_during_run_writes_every_output_marked_partial_and_exits_130() {
-    let dir = common::scratch("exit_codes_sigint");
-    let long = scenario(&dir, "long", 1000, 100_000.0);
+/// A run that would go on for ever (`long`, 1000 laps) into `dir/out`, stale files put
+/// there first: its output folder and arguments.
+fn long_run(dir: &Path) -> (PathBuf, Vec<std::ffi::OsString>) {
+    let long = scenario(dir, "long", 1000, 100_000.0);
     let out = dir.join("out");
     prefill_stale(&out);
     let mut args = vec!["run".into(), "--quiet".into(), "--out".into()];
     args.extend([out.clone().into_os_string(), long.into_os_string()]);
+    (out, args)
+}
+
+#[test]
+fn ctrl_c_during_run_writes_every_output_marked_partial_and_exits_130() {
+    let dir = common::scratch("exit_codes_sigint");
+    let (out, args) = long_run(&dir);
     let output = interrupted(&args, "-INT");
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert_eq!(output.status.code(), Some(130), "{stdout}");
@@ -113,6 +131,74 @@ fn ctrl_c_during_run_writes_every_output_marked_partial_and_exits_130() {
     assert_eq!(m["mission_status"], "Running");
     assert!(stdout.contains("PARTIAL"), "{stdout}");
     assert_no_stale_files(&out, "long");
+}
+
+#[test]
+fn two_ctrl_c_a_millisecond_apart_are_one_stop_with_every_output_written() {
+    // As GNU timeout delivers SIGINT: to the child, then to its process group.
+    let dir = common::scratch("exit_codes_sigint_twice");
+    let (out, args) = long_run(&dir);
+    let child = spawn(&args);
+    std::thread::sleep(Duration::from_secs(4));
+    send("-INT", &child);
+    std::thread::sleep(Duration::from_millis(1));
+    send("-INT", &child);
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(!stderr.contains("exiting at once"), "{stderr}");
+    let m = metrics(&out);
+    assert_eq!(m["partial"], true);
+    assert!(String::from_utf8_lossy(&output.stdout).contains("PARTIAL"));
+    assert_no_stale_files(&out, "long");
+}
+
+#[test]
+fn a_second_ctrl_c_two_seconds_later_exits_at_once() {
+    // The first stop's outputs cannot be written: slam.tum, the first of them, is a
+    // pipe nobody reads (made once the run has cleared its folder), so the writing
+    // would wait forever. The second signal, 2 s later, ends the process.
+    let dir = common::scratch("exit_codes_sigint_later");
+    let (out, args) = long_run(&dir);
+    let mut child = spawn(&args);
+    std::thread::sleep(Duration::from_secs(4));
+    let fifo = Command::new("mkfifo")
+        .arg(out.join("slam.tum"))
+        .status()
+        .unwrap();
+    assert!(fifo.success());
+    send("-INT", &child);
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "still writing the outputs after the first signal"
+    );
+    send("-INT", &child);
+    // Without the exit it would wait on the pipe for ever: 60 s is a hang, not a pace.
+    let mut waited = 0;
+    while child.try_wait().unwrap().is_none() && waited < 600 {
+        std::thread::sleep(Duration::from_millis(100));
+        waited += 1;
+    }
+    if child.try_wait().unwrap().is_none() {
+        let _ = child.kill();
+        panic!("no exit 60 s after the second signal");
+    }
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    eprintln!(
+        "exited {:.1} s after the second signal",
+        waited as f64 * 0.1
+    );
+    assert_eq!(output.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("second stop signal: exiting at once"),
+        "{stderr}"
+    );
+    assert!(
+        !out.join("metrics.json").exists(),
+        "no output after slam.tum"
+    );
 }
 
 #[test]

@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 
 use super::args::{LiveArgs, ModeArg, Models, ReplayArgs, RobotArgs, RobotTaskArg};
 use super::live::live_hooks;
+use super::signals;
 use super::summary::{print_metrics, print_robot};
 use crate::config::{StackConfig, StackOverrides};
 use crate::core::Mode;
@@ -41,18 +42,10 @@ pub mod exit {
 
 /// Installs the Ctrl-C / SIGTERM handler of `run` and `replay` and returns its flag: the
 /// first signal raises it (the tick loop ends after the tick in progress and the outputs
-/// are written), a second exits at once with [`exit::INTERRUPTED`].
+/// are written), one more than [`signals::SAME_STOP_S`] later exits at once with
+/// [`exit::INTERRUPTED`].
 fn stop_on_signal() -> Result<&'static AtomicBool> {
-    static STOP: AtomicBool = AtomicBool::new(false);
-    ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::AcqRel) {
-            eprintln!("second stop signal: exiting at once");
-            std::process::exit(i32::from(exit::INTERRUPTED));
-        }
-        eprintln!("stop signal: ending after this tick and writing the outputs so far");
-    })
-    .context("installing the Ctrl-C / SIGTERM handler")?;
-    Ok(&STOP)
+    signals::stop_flag(exit::INTERRUPTED)
 }
 
 /// The exit code of a finished `run` or `replay`.
@@ -246,20 +239,13 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
     let safety = shared.safety.clone();
     let signalled = std::sync::Arc::new(AtomicBool::new(false));
     let raised = signalled.clone();
-    ctrlc::set_handler(move || {
+    // A signal more than half a second later: the user wants out now (the board still
+    // stops its motors 1 s after the last timesync).
+    signals::install(exit::INTERRUPTED, move || {
         raised.store(true, Ordering::Release);
-        if safety.stopping() {
-            // A second signal: the user wants out now (the board still stops its
-            // motors 1 s after the last timesync).
-            eprintln!("second stop signal: exiting at once");
-            std::process::exit(130);
-        }
-        eprintln!("stopping the robot");
-        safety
-            .stop
-            .store(true, std::sync::atomic::Ordering::Release);
-    })
-    .context("installing the Ctrl-C / SIGTERM handler")?;
+        safety.stop.store(true, Ordering::Release);
+        "stopping the robot"
+    })?;
     let opts = RobotOptions {
         task: match args.task {
             RobotTaskArg::Explore => RobotTask::Explore,
