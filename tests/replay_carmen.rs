@@ -229,5 +229,7 @@ fn intel_with_quantised_stamps_replays_every_scan_in_file_order() {
             "{name}: every scan replayed"
         );
         assert_eq!(m["records"]["used"]["scans"].as_u64(), Some(910), "{name}");
+        // Its slam.log holds the 60 m map once a second of log: gigabytes, four times.
+        std::fs::remove_dir_all(dir.join(name)).unwrap();
     }
 }
