@@ -225,6 +225,10 @@ impl SuiteRow {
             pose_error_max_m: m.pose_error_max_m,
             heading_error_mean_deg: m.heading_error_mean_deg,
             wrong_cell_fraction: m.wrong_cell_fraction,
+            steps: m.steps,
+            stage_ms: m.stage_ms.clone(),
+            map_size: Some(m.map_size),
+            peak_rss_mib: m.peak_rss_mib,
         }
     }
 }
@@ -265,13 +269,23 @@ impl fmt::Display for SuiteReport {
     }
 }
 
-/// The scenario of one world: `base`, with the world and its start.
+/// Simulated time allowed per square metre of a world's free area, s: twice what the
+/// largest buildings took (about 10 s/m² for 15-20 m ones), so a run ends by exploring,
+/// not by the clock.
+pub const SECONDS_PER_FREE_M2: f64 = 20.0;
+
+/// The scenario of one world: `base`, with the world and its start, and at least
+/// [`SECONDS_PER_FREE_M2`] of simulated time per square metre of its free area (the
+/// course-sized mazes keep the base's duration).
 pub fn arena_scenario(base: &Scenario, arena: &ArenaConfig) -> Result<(Scenario, Arena)> {
     let generated = generate(arena).map_err(anyhow::Error::msg)?;
     let mut s = base.clone();
     s.name = format!("arena_{}", arena.seed);
     s.world = WorldSource::Generated(*arena);
     s.start = generated.start;
+    let res = generated.grid.geometry.meters_per_cell;
+    let free_m2 = generated.grid.cells.iter().filter(|&&c| c < 0).count() as f64 * res * res;
+    s.duration_s = s.duration_s.max(SECONDS_PER_FREE_M2 * free_m2);
     Ok((s, generated))
 }
 

@@ -11,4 +11,5 @@ pub mod movingai;
 pub mod particle_bench;
 pub mod relations;
 pub mod report_baseline;
+pub mod suite_cost;
 pub mod suite_table;

@@ -12,7 +12,9 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::explore_suite::{Shard, SuiteKind, targets};
+use crate::core::stage_times::StageCost;
 use crate::exploration::ExplorationState;
+use crate::output::report::MapSize;
 use crate::sim::arena_gen::ArenaKind;
 
 /// One world's row, as the table prints it and the rows file keeps it.
@@ -49,6 +51,19 @@ pub struct SuiteRecord {
     pub heading_error_mean_deg: Option<f64>,
     /// Share of the map's cells that are wrong.
     pub wrong_cell_fraction: Option<f64>,
+    /// Steps (ticks) of the run.
+    #[serde(default)]
+    pub steps: u64,
+    /// Wall time of each stage per tick (machine-dependent, like `wall_time_s`).
+    #[serde(default)]
+    pub stage_ms: Vec<StageCost>,
+    /// The map's size at the end.
+    #[serde(default)]
+    pub map_size: Option<MapSize>,
+    /// Peak resident memory of the run's process, MiB (the suite runs worlds in one
+    /// process, so this is the suite's peak so far).
+    #[serde(default)]
+    pub peak_rss_mib: Option<f64>,
 }
 
 impl SuiteRecord {
@@ -269,12 +284,12 @@ impl fmt::Display for RowLine<'_> {
     }
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
+pub(crate) fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     if n == 0 { f64::NAN } else { s / n as f64 }
 }
 
-fn max(v: impl Iterator<Item = f64>) -> f64 {
+pub(crate) fn max(v: impl Iterator<Item = f64>) -> f64 {
     v.fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -379,6 +394,10 @@ impl fmt::Display for SuiteTable {
             "sim time median {median:.1} s, worst {:.1} s; suite wall time {wall}",
             sim.last().copied().unwrap_or(f64::NAN),
         )?;
+        if self.rows.iter().any(|r| !r.stage_ms.is_empty()) {
+            writeln!(f, "cost by world size (wall time per tick, this machine):")?;
+            write!(f, "{}", self.cost_table())?;
+        }
         let missed = self.missed_targets();
         if missed.is_empty() {
             writeln!(f, "targets: all met")
