@@ -113,6 +113,16 @@ bin=target/$target/release/botlab
     echo "!! aarch64: FAIL: $bin is not an aarch64 executable" >&2
     exit 1
 }
+# The Pi's Raspberry Pi OS 64-bit (Bookworm) has glibc 2.36: a binary asking for a newer
+# symbol version would not start there.
+pi_glibc=2.36
+glibc=$(aarch64-linux-gnu-objdump -T "$bin" | grep -o 'GLIBC_[0-9.]*' | sort -Vu | tail -1)
+glibc=${glibc#GLIBC_}
+if [ "$(printf '%s\n' "$glibc" $pi_glibc | sort -V | tail -1)" != $pi_glibc ]; then
+    echo "!! aarch64: FAIL: $bin needs glibc $glibc; Raspberry Pi OS Bookworm has $pi_glibc" >&2
+    exit 1
+fi
+step "$bin: $(du -m "$bin" | cut -f1) MB, needs glibc $glibc (the Pi has $pi_glibc)"
 phase build-binary
 step "cargo test --no-run (release, $target): the library's tests, ${plain_tests[*]} ${spawning_tests[*]}"
 cargo test --release --target $target --no-run "${test_args[@]}"
@@ -155,7 +165,7 @@ for t in "${ran[@]}"; do run_args+=(--test "$t"); done
 run_tests integration "${run_args[@]}"
 phase tests-integration
 # Summed over the binaries' "test result: ok. P passed; F failed; ..." lines.
-results=$(grep -o 'test result: [A-Z]*\. [0-9]* passed; [0-9]* failed' "$tests_log" || true)
+results=$(grep -o 'test result: [A-Za-z]*\. [0-9]* passed; [0-9]* failed' "$tests_log" || true)
 binaries=$(grep -c . <<<"$results" || true)
 passed=$(awk '{s += $4} END {print s + 0}' <<<"$results")
 failed=$(awk '{s += $6} END {print s + 0}' <<<"$results")
