@@ -190,8 +190,11 @@ fn two_shards_merged_print_the_table_of_one_run() {
     assert!(table.rows.windows(2).any(|w| w[0].size_m != w[1].size_m));
     eprintln!("{table}\nmerged:\n{merged}");
     let (mut a, mut b) = (table.rows.clone(), merged.rows.clone());
+    // Wall times, stage times and memory are the machine's; everything else must agree.
     for r in a.iter_mut().chain(b.iter_mut()) {
         r.wall_time_s = 0.0;
+        r.stage_ms.clear();
+        r.peak_rss_mib = None;
     }
     assert_eq!(a, b);
     table.rows = a;
