@@ -48,9 +48,10 @@ fn slam_tum_is_identical_with_one_and_two_threads() {
 
 #[test]
 fn slam_tum_is_identical_with_and_without_lcm_publishing() {
-    // TTL 0: the datagrams stay on this host (loopback to local subscribers only).
+    // TTL 0: the datagrams stay on this host; port 7671, this test's own, so a viewer on
+    // LCM's default port 7667 never sees them.
     let quiet = run_with(2, 7, "_unpublished", &[]);
-    let published = run_with(2, 7, "_lcm", &["--lcm=udpm://239.255.76.67:7667?ttl=0"]);
+    let published = run_with(2, 7, "_lcm", &["--lcm=udpm://239.255.76.67:7671?ttl=0"]);
     assert!(!quiet.is_empty());
     assert!(quiet == published, "slam.tum differs with --lcm");
 }

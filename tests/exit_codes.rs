@@ -292,7 +292,7 @@ fn a_bad_lcm_url_is_refused_naming_the_flag() {
     let dir = common::scratch("exit_codes_bad_lcm");
     for url in [
         "udpm://10.1.2.3:7667",
-        "udpm://239.255.76.67:7667?ttl=x",
+        "udpm://239.255.76.67:7673?ttl=x",
         "tcpq://x",
     ] {
         let output = Command::new(env!("CARGO_BIN_EXE_botlab"))

@@ -362,12 +362,13 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
         ron::ser::to_string_pretty(&cfg, Default::default()).unwrap(),
     )
     .unwrap();
-    // Published live too (TTL 0: this host only), which must not disturb the robot.
+    // Published live too (TTL 0: this host only; port 7672, this test's own, not LCM's
+    // default 7667 a viewer listens on), which must not disturb the robot.
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["robot", "--task", "looper", "--out"])
         .arg(&out)
         .arg(&config)
-        .arg("--lcm=udpm://239.255.76.67:7667?ttl=0")
+        .arg("--lcm=udpm://239.255.76.67:7672?ttl=0")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

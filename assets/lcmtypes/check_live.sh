@@ -7,7 +7,8 @@
 #
 # Usage: assets/lcmtypes/check_live.sh BOTLAB LOG OUT
 #   BOTLAB  the botlab binary; LOG  the log to replay (in real time); OUT  its outputs.
-# LCM_URL overrides the URL. The default is LCM's own group and port with ttl=0, so the
+# LCM_URL overrides the URL. The default is LCM's own group on a port of its own (7674,
+# so a viewer on LCM's default port 7667 never sees it) with ttl=0, so the
 # datagrams never leave this host (Linux loops multicast back to local subscribers over
 # the interface of the group's route; a host with no route at all needs
 # `ip route add 224.0.0.0/4 dev lo`). recv_buf_size is the subscriber's kernel receive
@@ -19,7 +20,7 @@ if [ "$#" -ne 3 ]; then
     exit 2
 fi
 botlab="$1" log="$2" out="$3"
-url="${LCM_URL:-udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304}"
+url="${LCM_URL:-udpm://239.255.76.67:7674?ttl=0&recv_buf_size=4194304}"
 
 source "$(dirname "${BASH_SOURCE[0]}")/lcm_env.sh"
 

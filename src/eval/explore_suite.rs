@@ -225,7 +225,6 @@ impl SuiteRow {
             pose_error_max_m: m.pose_error_max_m,
             heading_error_mean_deg: m.heading_error_mean_deg,
             wrong_cell_fraction: m.wrong_cell_fraction,
-            steps: m.steps,
             stage_ms: m.stage_ms.clone(),
             map_size: Some(m.map_size),
             peak_rss_mib: m.peak_rss_mib,

@@ -99,7 +99,6 @@ mod tests {
             pose_error_max_m: Some(0.02),
             heading_error_mean_deg: Some(0.1),
             wrong_cell_fraction: Some(0.0),
-            steps: 10,
             stage_ms: vec![stage("Weigh", 3.0), stage("Distances", distances_ms)],
             map_size: Some(MapSize {
                 width_m: 1.0,

@@ -51,9 +51,6 @@ pub struct SuiteRecord {
     pub heading_error_mean_deg: Option<f64>,
     /// Share of the map's cells that are wrong.
     pub wrong_cell_fraction: Option<f64>,
-    /// Steps (ticks) of the run.
-    #[serde(default)]
-    pub steps: u64,
     /// Wall time of each stage per tick (machine-dependent, like `wall_time_s`).
     #[serde(default)]
     pub stage_ms: Vec<StageCost>,
