@@ -9,10 +9,10 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use botlab::run::hooks::Hooks;
@@ -24,119 +24,30 @@ use botlab::view::status::SourceKind;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-/// A scenario for driving by hand: the Looper arena, no task (the robot waits for
-/// goals), faster limits than the report's so the test's goal is reached soon.
-fn playground(dir: &Path) -> PathBuf {
-    let map = common::root().join("assets/hex_arena.map");
-    let p = dir.join("playground.ron");
-    std::fs::write(
-        &p,
-        format!(
-            r#"(
-    name: "playground",
-    world: MapFile("{}"),
-    start: (x: 0.0, y: 0.0, theta: 0.0),
-    stack: (filter: (particles: 300), controller: (max_linear_mps: 0.3, max_angular_radps: 1.5)),
-    task: Waypoints([]),
-    duration_s: 3000.0,
-    seed: 3,
-)"#,
-            map.display()
-        ),
-    )
-    .unwrap();
-    p
-}
-
-/// A `botlab` child, killed when dropped.
-struct Botlab(Child);
-
-impl Drop for Botlab {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// Starts `botlab ARGS` and waits for the `view: URL` line it prints.
-fn start_botlab(args: &[&str]) -> (Botlab, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_botlab"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start botlab");
-    let stderr = child.stderr.take().unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = crossbeam_channel::unbounded();
-    for pipe in [Box::new(stderr) as Box<dyn Read + Send>, Box::new(stdout)] {
-        let tx = tx.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
-                let _ = tx.send(line);
-            }
-        });
-    }
-    let guard = Botlab(child);
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        let line = rx
-            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
-            .expect("botlab printed no `view:` URL");
-        if let Some(i) = line.find("http://") {
-            let url = line[i..].split_whitespace().next().unwrap().to_string();
-            return (guard, url);
-        }
-    }
-}
-
-fn chromium() -> String {
-    let c = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
-    assert!(
-        Path::new(&c).exists(),
-        "no Chromium at {c}: the browser test needs Debian's chromium \
-         (`apt-get install -y chromium`; .ci/run installs it) or CHROMIUM=/path/to/chromium"
-    );
-    c
-}
-
-/// Runs tests/browser/cockpit.mjs (`checks`: live or shot) against `url`.
-fn drive_page(url: &str, shot: &Path, checks: &str) {
-    let chromium = chromium();
-    let out = Command::new("node")
-        .arg("--experimental-websocket")
-        .arg("--no-warnings")
-        .arg(common::root().join("tests/browser/cockpit.mjs"))
-        .args([chromium.as_str(), url, shot.to_str().unwrap(), checks])
-        .output()
-        .expect("node is needed to drive Chromium (apt-get install -y nodejs)");
-    let text = String::from_utf8_lossy(&out.stdout);
-    println!("{text}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(out.status.success(), "the page failed a check:\n{text}");
-    assert!(shot.exists());
-}
-
 /// Runs `botlab COMMAND INPUT --speed SPEED` with `--view` (its outputs in `dir/out`)
 /// and the page's `checks` against it in Chromium (screenshot `dir/CHECKS.png`).
 fn check_page_of(dir: &Path, command: &str, input: &Path, speed: &str, checks: &str) {
     let out = dir.join("out");
-    let (_botlab, url) = start_botlab(&[
-        command,
-        input.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-        "--speed",
-        speed,
-        "--view=127.0.0.1:0",
-    ]);
-    drive_page(&url, &dir.join(format!("{checks}.png")), checks);
+    let (_botlab, url) = common::start_botlab(
+        "http://",
+        &[
+            command,
+            input.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--speed",
+            speed,
+            "--view=127.0.0.1:0",
+        ],
+    );
+    common::drive_page(&url, &dir.join(format!("{checks}.png")), &[checks]);
 }
 
 #[test]
 fn in_chromium_the_map_shows_a_click_sets_a_reached_goal_and_a_held_key_drives() {
     let dir = common::scratch("view_browser");
-    let scenario = playground(&dir);
+    let scenario = common::playground(&dir);
     check_page_of(&dir, "run", &scenario, "2", "live");
 }
 
@@ -159,11 +70,14 @@ fn a_finished_run_opens_in_the_view_with_its_time_slider() {
         .status()
         .unwrap();
     assert!(st.success());
-    let (_view, url) = start_botlab(&["view", out.to_str().unwrap(), "--addr", "127.0.0.1:0"]);
+    let (_view, url) = common::start_botlab(
+        "http://",
+        &["view", out.to_str().unwrap(), "--addr", "127.0.0.1:0"],
+    );
     let status = http(&url, "GET", "/api/status", "");
     assert!(status.starts_with("HTTP/1.1 200"), "{status}");
     assert!(status.contains(r#""source":"recorded""#), "{status}");
-    drive_page(&url, &dir.join("recorded.png"), "shot");
+    common::drive_page(&url, &dir.join("recorded.png"), &["shot"]);
     // Download map: the run's map.map as it was written.
     let map = http(&url, "GET", "/api/map.map", "");
     let body = map.split("\r\n\r\n").nth(1).unwrap_or("");
@@ -689,7 +603,7 @@ fn status_until(
 fn localization_mode_freezes_the_map_mapping_mode_resumes_it_and_save_writes_it() {
     use botlab::run::hooks::{Pace, Speed};
     let dir = common::scratch("view_modes");
-    let scenario = Scenario::load(&playground(&dir)).unwrap();
+    let scenario = Scenario::load(&common::playground(&dir)).unwrap();
     let out = dir.join("out");
     let (observer, server) =
         start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();

@@ -299,6 +299,17 @@ pub struct LiveArgs {
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
           value_parser = crate::view::parse_view_addr)]
     pub view: Option<std::net::SocketAddr>,
+    /// Serve the mbot_bridge protocol (the MBot Web App's and the Python
+    /// `mbot_bridge.api.MBot`'s JSON over WebSocket) on ADDR (default 127.0.0.1:5005):
+    /// clients read SLAM_POSE, MBOT_ODOMETRY, LIDAR, SLAM_PARTICLES, SLAM_MAP,
+    /// CONTROLLER_PATH and SLAM_STATUS, and drive (MBOT_VEL_CMD), send paths
+    /// (CONTROLLER_PATH), goals (PATH_REQUEST) and mode switches (MBOT_SYSTEM_RESET).
+    /// No authentication, as the stock bridge: a warning is printed for an address other
+    /// than loopback. Paces at real time unless `--speed` says otherwise. Put it last or
+    /// write `--bridge=ADDR`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
+          value_parser = crate::bridge::parse_bridge_addr)]
+    pub bridge: Option<std::net::SocketAddr>,
 }
 
 /// The task of `botlab robot`.

@@ -1,4 +1,4 @@
-//! The flags that watch and pace a stepped run (`--speed`, `--view`, `--lcm`), turned
+//! The flags that watch and pace a stepped run (`--speed`, `--view`, `--bridge`, `--lcm`), turned
 //! into the run's [`Hooks`]: each watcher is one observer added here.
 
 use std::path::Path;
@@ -18,7 +18,7 @@ use crate::view::status::SourceKind;
 pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hooks> {
     let speed = live
         .speed
-        .or(live.view.map(|_| Speed::Times(1.0)))
+        .or(live.view.or(live.bridge).map(|_| Speed::Times(1.0)))
         .filter(|s| *s != Speed::Max);
     if source == SourceKind::Robot && live.speed.is_some() {
         anyhow::bail!("--speed: the robot runs on the wall clock, in real time");
@@ -39,6 +39,13 @@ pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hoo
             .observers
             .push(Box::new(observer.with_out_dir(out.to_path_buf())));
         hooks.keep_running = source == SourceKind::Sim;
+    }
+    if let Some(addr) = live.bridge {
+        let map_path = std::path::absolute(out.join("map.map")).unwrap_or(out.join("map.map"));
+        let (observer, bound) = crate::bridge::start(addr, source, map_path.display().to_string())?;
+        eprintln!("bridge: ws://{bound} (mbot_bridge protocol)");
+        hooks.observers.push(Box::new(observer));
+        hooks.keep_running |= source == SourceKind::Sim;
     }
     if let Some(url) = &live.lcm {
         hooks.observers.push(Box::new(LcmLive::open(url)?));

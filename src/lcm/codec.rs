@@ -204,6 +204,39 @@ impl<'a> Decoder<'a> {
         Ok(n)
     }
 
+    /// Reads a `string`: an `int32_t` length that counts the trailing NUL, the bytes, the
+    /// NUL. Refuses a length the message cannot hold, a missing NUL and text that is not
+    /// UTF-8.
+    pub fn string(&mut self, field: &'static str) -> Result<String, DecodeError> {
+        let offset = self.pos;
+        let n = self.count(field, 1)?;
+        let bytes = &self.buf[self.pos..self.pos + n];
+        let inconsistent = |what: String| DecodeError::Inconsistent {
+            type_name: self.type_name,
+            what,
+        };
+        let Some((&0, text)) = bytes.split_last() else {
+            return Err(inconsistent(format!(
+                "string {field} at byte offset {offset} does not end in NUL"
+            )));
+        };
+        let text = std::str::from_utf8(text)
+            .map_err(|_| {
+                inconsistent(format!(
+                    "string {field} at byte offset {offset} is not UTF-8"
+                ))
+            })?
+            .to_string();
+        self.pos += n;
+        Ok(text)
+    }
+
+    /// Reads a `boolean` (one byte, 0 or 1; any other value is true, as lcm-gen's
+    /// decoders read it).
+    pub fn boolean(&mut self) -> Result<bool, DecodeError> {
+        Ok(self.i8()? != 0)
+    }
+
     /// Reads `n` elements with `read` (after [`Decoder::count`] has vouched for `n`).
     pub fn array<T>(
         &mut self,
@@ -241,6 +274,15 @@ pub trait Encoder {
         let n = len.min(i32::MAX as usize);
         self.put(&(n as i32).to_be_bytes());
         n
+    }
+    /// Appends a `string` (length with the NUL, bytes, NUL); text past an inner NUL is
+    /// cut, as C readers would stop there.
+    fn put_string(&mut self, s: &str) {
+        let s = s.split('\0').next().unwrap_or_default();
+        let s = &s.as_bytes()[..s.len().min(i32::MAX as usize - 1)];
+        self.put(&((s.len() + 1) as i32).to_be_bytes());
+        self.put(s);
+        self.put(&[0]);
     }
 }
 
@@ -366,5 +408,23 @@ mod tests {
                 extra: 1
             }
         );
+    }
+
+    #[test]
+    fn strings_carry_their_nul_and_are_checked() {
+        let mut b = Vec::new();
+        b.put_string("current.map");
+        assert_eq!(&b[..4], &12i32.to_be_bytes());
+        assert_eq!(*b.last().unwrap(), 0);
+        let mut d = Decoder::new(&b, "t");
+        assert_eq!(d.string("map").unwrap(), "current.map");
+        d.finish().unwrap();
+        let mut no_nul = b.clone();
+        *no_nul.last_mut().unwrap() = b'x';
+        assert!(Decoder::new(&no_nul, "t").string("map").is_err());
+        let mut long = b.clone();
+        long[3] = 200;
+        assert!(Decoder::new(&long, "t").string("map").is_err());
+        assert!(Decoder::new(&[0, 0, 0, 0], "t").string("map").is_err());
     }
 }

@@ -163,7 +163,10 @@ mod tests {
     use crate::lcm::types::{EncoderMsg, ImuMsg, MotorCommandMsg, PoseMsg, TimestampMsg};
 
     fn assets() -> BTreeMap<String, Vec<Member>> {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/lcmtypes");
+        definitions(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/lcmtypes"))
+    }
+
+    fn definitions(dir: &str) -> BTreeMap<String, Vec<Member>> {
         let mut defs = BTreeMap::new();
         let entries = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{dir}: {e}"));
         for path in entries
@@ -213,6 +216,59 @@ mod tests {
                 "{name}: {:#018x}",
                 fp
             );
+        }
+    }
+
+    #[test]
+    fn the_2024_definitions_hash_to_the_documented_fingerprints() {
+        use crate::lcm::mbot2024::{
+            ExplorationStatusMsg, MessageReceivedMsg, PlannerRequestMsg, SlamResetMsg,
+            SlamStatusMsg, TwistMsg,
+        };
+        let defs = definitions(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/lcmtypes/mbot2024"
+        ));
+        // ../shared/docs/mbot-stack-2024.md, section 1.3.
+        let expected: [(&str, u64); 13] = [
+            ("timestamp_t", 0x4d0d41c1f105b12f),
+            ("pose2D_t", 0x1f317af1246276ac),
+            ("twist2D_t", 0x85d72aee83523195),
+            ("path2D_t", 0xefadf583af374079),
+            ("lidar_t", 0x89dc5b879a5056cf),
+            ("occupancy_grid_t", 0xd5447e494a66cc92),
+            ("particle_t", 0xacc8b8b271c80480),
+            ("particles_t", 0xe2a767ec6d2ab420),
+            ("mbot_message_received_t", 0x1eae5c6080a6edc7),
+            ("slam_status_t", 0xa45a83d6c1ab3dd6),
+            ("mbot_slam_reset_t", 0x41b599f392e6d5c1),
+            ("planner_request_t", 0xf0e8bae380b1d5fa),
+            ("exploration_status_t", 0x046ac19319764a5d),
+        ];
+        assert_eq!(defs.len(), expected.len(), "{:?}", defs.keys());
+        for (name, fp) in expected {
+            assert_eq!(
+                lcm_fingerprint(name, &defs, &[]),
+                Ok(fp),
+                "{name}: {:#018x}",
+                fp
+            );
+        }
+        for (name, constant) in [
+            (TwistMsg::TYPE_NAME, TwistMsg::FINGERPRINT),
+            (SlamStatusMsg::TYPE_NAME, SlamStatusMsg::FINGERPRINT),
+            (SlamResetMsg::TYPE_NAME, SlamResetMsg::FINGERPRINT),
+            (PlannerRequestMsg::TYPE_NAME, PlannerRequestMsg::FINGERPRINT),
+            (
+                MessageReceivedMsg::TYPE_NAME,
+                MessageReceivedMsg::FINGERPRINT,
+            ),
+            (
+                ExplorationStatusMsg::TYPE_NAME,
+                ExplorationStatusMsg::FINGERPRINT,
+            ),
+        ] {
+            assert_eq!(lcm_fingerprint(name, &defs, &[]), Ok(constant), "{name}");
         }
     }
 

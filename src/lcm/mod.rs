@@ -10,6 +10,7 @@ mod fingerprint;
 pub mod lidar;
 pub mod log;
 pub mod log_io;
+pub mod mbot2024;
 pub mod slam_types;
 pub mod types;
 pub mod udpm;

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::grid::{GridGeometry, OccupancyGrid};
 use super::growth::MapGrowth;
 use super::scan_inserter::ScanInsertConfig;
+use super::update_gate::UpdateGate;
 
 /// Size and resolution of the map the stack builds.
 #[derive(Resource, Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,6 +27,9 @@ pub struct MapConfig {
     /// one localizes on stays as it is). `None`: the map keeps its size and beams past
     /// its edge are cut. Default `Some` with a 1 m margin, 4 m steps, 50 m at most.
     pub grow: Option<MapGrowth>,
+    /// Which scans go into the map while the robot moves (`update_gate.rs`). `None`:
+    /// every scan. Default `None`.
+    pub update_gate: Option<UpdateGate>,
 }
 
 impl Default for MapConfig {
@@ -37,6 +41,7 @@ impl Default for MapConfig {
             meters_per_cell: 0.05,
             insert: ScanInsertConfig::default(),
             grow: Some(MapGrowth::default()),
+            update_gate: None,
         }
     }
 }
@@ -67,6 +72,9 @@ impl MapConfig {
         }
         if !(self.centre_x_m.is_finite() && self.centre_y_m.is_finite()) {
             return Err("map.centre_x_m and map.centre_y_m must be finite".into());
+        }
+        if let Some(g) = &self.update_gate {
+            g.validate().map_err(|e| format!("map.update_gate.{e}"))?;
         }
         if let Some(g) = &self.grow {
             g.validate().map_err(|e| format!("map.grow.{e}"))?;

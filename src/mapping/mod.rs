@@ -14,6 +14,7 @@ pub mod ray_march;
 pub mod raycast;
 pub mod ros_map;
 pub mod scan_inserter;
+pub mod update_gate;
 
 pub use grid::{Cell, GridGeometry, OccupancyGrid};
 pub use scan_inserter::ScanInsertConfig;

@@ -56,6 +56,7 @@ fn update_map(
     mut map: ResMut<OccupancyMap>,
     mut growth: ResMut<MapGrowthLog>,
     mut inserter: Local<Inserter>,
+    mut gated: Local<GateState>,
 ) {
     if *mode == Mode::Localization || !estimate.fresh {
         return;
@@ -64,6 +65,13 @@ fn update_map(
         return;
     };
     let pose = estimate.pose;
+    let previous_odometry = std::mem::replace(&mut gated.odometry, scan.odometry);
+    if let Some(gate) = &config.update_gate {
+        if !gate.admits(pose, gated.inserted, scan.odometry, previous_odometry) {
+            return;
+        }
+        gated.inserted = Some(pose);
+    }
     let (s, c) = pose.theta.sin_cos();
     let to_world = |x: f64, y: f64| (pose.x + c * x - s * y, pose.y + s * x + c * y);
     let map = &mut *map;
@@ -108,6 +116,14 @@ fn estimate_known_pose(scan: Res<PreparedScan>, mut estimate: ResMut<PoseEstimat
         estimate.valid = true;
     }
     estimate.carry_forward(scan.odometry, scan.odometry_now);
+}
+
+/// The update gate's memory: the pose of the last inserted scan, the odometry at the
+/// previous scan.
+#[derive(Default)]
+struct GateState {
+    inserted: Option<Pose2>,
+    odometry: Option<Pose2>,
 }
 
 /// Scratch of the scan inserter, kept between ticks.

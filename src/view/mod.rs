@@ -46,18 +46,24 @@ const REQUEST_QUEUE: usize = 64;
 /// `--view`'s value: `ADDR`, `ADDR:PORT`, `:PORT` or `PORT` (default 127.0.0.1 and
 /// [`DEFAULT_PORT`]).
 pub fn parse_view_addr(s: &str) -> Result<SocketAddr, String> {
+    parse_serve_addr(s, DEFAULT_PORT, "the view")
+}
+
+/// An address to serve `what` on: `ADDR`, `ADDR:PORT`, `:PORT` or `PORT` (default
+/// 127.0.0.1 and `port`).
+pub fn parse_serve_addr(s: &str, port: u16, what: &str) -> Result<SocketAddr, String> {
     let s = s.trim();
     if let Ok(a) = s.parse::<SocketAddr>() {
         return Ok(a);
     }
     if let Ok(ip) = s.trim_matches(['[', ']']).parse::<IpAddr>() {
-        return Ok(SocketAddr::new(ip, DEFAULT_PORT));
+        return Ok(SocketAddr::new(ip, port));
     }
-    let port = s.strip_prefix(':').unwrap_or(s);
-    match port.parse::<u16>() {
+    let p = s.strip_prefix(':').unwrap_or(s);
+    match p.parse::<u16>() {
         Ok(p) => Ok(SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), p)),
         Err(_) => Err(format!(
-            "`{s}` is not an address to serve the view on (e.g. 127.0.0.1, 0.0.0.0:8714, :9000)"
+            "`{s}` is not an address to serve {what} on (e.g. 127.0.0.1, 0.0.0.0:{port}, :9000)"
         )),
     }
 }

@@ -1,7 +1,10 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
 
 /// The crate root.
 pub fn root() -> PathBuf {
@@ -49,4 +52,100 @@ pub fn log_channels(path: &std::path::Path) -> (std::collections::BTreeMap<Strin
 /// every 10 ticks (a second) after, and the final map.
 pub fn slam_maps_for(ticks: u64) -> usize {
     (ticks as usize).div_ceil(10) + 1
+}
+
+/// A scenario for driving by hand: the Looper arena, no task (the robot waits for
+/// goals), faster limits than the report's so the test's goal is reached soon.
+pub fn playground(dir: &Path) -> PathBuf {
+    let map = root().join("assets/hex_arena.map");
+    let p = dir.join("playground.ron");
+    std::fs::write(
+        &p,
+        format!(
+            r#"(
+    name: "playground",
+    world: MapFile("{}"),
+    start: (x: 0.0, y: 0.0, theta: 0.0),
+    stack: (filter: (particles: 300), controller: (max_linear_mps: 0.3, max_angular_radps: 1.5)),
+    task: Waypoints([]),
+    duration_s: 3000.0,
+    seed: 3,
+)"#,
+            map.display()
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// A `botlab` child, killed when dropped.
+pub struct Botlab(pub Child);
+
+impl Drop for Botlab {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts `botlab ARGS` and waits for the first line it prints with a URL starting
+/// `scheme` (`http://`, `ws://`); returns the child and the URL.
+pub fn start_botlab(scheme: &str, args: &[&str]) -> (Botlab, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start botlab");
+    let stderr = child.stderr.take().unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    for pipe in [Box::new(stderr) as Box<dyn Read + Send>, Box::new(stdout)] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+    }
+    let guard = Botlab(child);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let line = rx
+            .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            .unwrap_or_else(|_| panic!("botlab printed no {scheme} URL"));
+        if let Some(i) = line.find(scheme) {
+            let url = line[i..].split_whitespace().next().unwrap().to_string();
+            return (guard, url);
+        }
+    }
+}
+
+/// Debian's Chromium (or `CHROMIUM`), or a panic that says how to install it.
+pub fn chromium() -> String {
+    let c = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    assert!(
+        Path::new(&c).exists(),
+        "no Chromium at {c}: the browser test needs Debian's chromium \
+         (`apt-get install -y chromium`; .ci/run installs it) or CHROMIUM=/path/to/chromium"
+    );
+    c
+}
+
+/// Runs tests/browser/cockpit.mjs against `url` with `args` (`CHECKS [WAIT_S ...]`:
+/// live, replay or shot), its screenshot to `shot`.
+pub fn drive_page(url: &str, shot: &Path, args: &[&str]) {
+    let chromium = chromium();
+    let out = Command::new("node")
+        .arg("--experimental-websocket")
+        .arg("--no-warnings")
+        .arg(root().join("tests/browser/cockpit.mjs"))
+        .args([chromium.as_str(), url, shot.to_str().unwrap()])
+        .args(args)
+        .output()
+        .expect("node is needed to drive Chromium (apt-get install -y nodejs)");
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "the page failed a check:\n{text}");
+    assert!(shot.exists());
 }
