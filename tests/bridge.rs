@@ -317,14 +317,11 @@ fn malformed(rng: &mut Xoshiro256PlusPlus) -> String {
     }
 }
 
-#[test]
-fn ten_thousand_malformed_messages_change_nothing() {
-    let dir = common::scratch("bridge_fuzz");
-    // The Looper for 30 s (it is still lapping when time runs out, so the run with
-    // the bridge, which would stay up after its task, ends at the same tick).
-    let smoke = dir.join("laps.ron");
+/// The smoke scenario's Looper lapping for `seconds` (it never finishes first).
+fn laps_scenario(dir: &std::path::Path, seconds: f64) -> std::path::PathBuf {
+    let p = dir.join("laps.ron");
     std::fs::write(
-        &smoke,
+        &p,
         format!(
             r#"(
     name: "laps",
@@ -332,13 +329,22 @@ fn ten_thousand_malformed_messages_change_nothing() {
     start: (x: 0.0, y: 0.0, theta: 0.0),
     stack: (filter: (particles: 600)),
     task: Looper(laps: 100, side_m: 0.5),
-    duration_s: 30.0,
+    duration_s: {seconds:?},
     seed: 7,
 )"#,
             common::root().join("assets/hex_arena.map").display()
         ),
     )
     .unwrap();
+    p
+}
+
+#[test]
+fn ten_thousand_malformed_messages_change_nothing() {
+    let dir = common::scratch("bridge_fuzz");
+    // The Looper for 30 s (it is still lapping when time runs out, so the run with
+    // the bridge, which would stay up after its task, ends at the same tick).
+    let smoke = laps_scenario(&dir, 30.0);
     let plain = dir.join("plain");
     let st = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["run", smoke.to_str().unwrap(), "--quiet", "--out"])
@@ -444,4 +450,111 @@ fn in_chromium_a_page_draws_the_run_from_the_bridge_alone() {
     );
     let shot = dir.join("bridge.png");
     common::drive_page(&page_url, &shot, &["shot", "3"]);
+}
+
+/// One run of the Looper (100 s) at x10: with the bridge and a client polling as the
+/// Web App does (the map every 250 ms, a drive every 100 ms, each on a new connection),
+/// or without the bridge. Returns the tick time (schedule and observer) and the maps
+/// the client read.
+fn polled_run(name: &str, polled: bool) -> (f64, usize) {
+    use botlab::run::hooks::{Hooks, Pace, Speed};
+    use botlab::run::scenario::Scenario;
+    use botlab::run::sim::{RunOptions, run_scenario_with};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, Mutex};
+    let dir = common::scratch(name);
+    let scenario = Scenario::load(&laps_scenario(&dir, 100.0)).unwrap();
+    let timer = Arc::new(Mutex::new(common::TickTimes::default()));
+    let mut hooks = Hooks {
+        pace: Some(Arc::new(Pace::new(Speed::Times(10.0)))),
+        ..Default::default()
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut client = None;
+    if polled {
+        let (observer, addr) = botlab::bridge::start(
+            "127.0.0.1:0".parse().unwrap(),
+            botlab::view::status::SourceKind::Sim,
+            "map.map".into(),
+        )
+        .unwrap();
+        hooks
+            .observers
+            .push(Box::new(common::Timed(observer, timer.clone())));
+        let url = format!("ws://{addr}");
+        let stop = stop.clone();
+        client = Some(std::thread::spawn(move || {
+            let mut maps = 0;
+            let t0 = Instant::now();
+            let mut next_map = 0.0;
+            while !stop.load(Ordering::Acquire) {
+                let t = t0.elapsed().as_secs_f64();
+                if t >= next_map {
+                    next_map += 0.25;
+                    if let Ok(Ok(m)) = std::panic::catch_unwind(|| {
+                        call(&url, json!({"type": "request", "channel": "SLAM_MAP"}))
+                    }) {
+                        maps += usize::from(m["type"] == "response");
+                    }
+                }
+                let drive = json!({"vx": 0.0, "vy": 0, "wz": 0.0});
+                let _ =
+                    std::panic::catch_unwind(|| publish(&url, "MBOT_VEL_CMD", "twist2D_t", drive));
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            maps
+        }));
+    } else {
+        hooks
+            .observers
+            .push(Box::new(common::Timed(common::Unwatched, timer.clone())));
+    }
+    let opts = RunOptions {
+        out_dir: Some(dir),
+        ..Default::default()
+    };
+    run_scenario_with(&scenario, &opts, None, &mut hooks).unwrap();
+    stop.store(true, Ordering::Release);
+    let maps = client.map_or(0, |c| c.join().unwrap());
+    let t = *timer.lock().unwrap();
+    ((t.schedule_s + t.observer_s) / t.ticks.max(1) as f64, maps)
+}
+
+/// Tick time with the Web App's polling against none (figures, not assertions), side
+/// by side at x10, rounds alternating which goes first:
+/// `cargo test --release --test bridge -- --ignored --nocapture tick_time`.
+#[test]
+#[ignore]
+fn tick_time_with_the_web_apps_polling_against_none() {
+    let rounds = 6;
+    let mut ratios = Vec::new();
+    let (mut best_none, mut best_polled) = (f64::INFINITY, f64::INFINITY);
+    for round in 0..rounds {
+        let ((none, _), (polled, maps)) = if round % 2 == 0 {
+            let n = polled_run("bridge_bench_none", false);
+            (n, polled_run("bridge_bench_polled", true))
+        } else {
+            let p = polled_run("bridge_bench_polled", true);
+            (polled_run("bridge_bench_none", false), p)
+        };
+        println!(
+            "round {round}: tick {:.3} ms alone, {:.3} ms polled ({maps} maps read)",
+            none * 1e3,
+            polled * 1e3
+        );
+        best_none = best_none.min(none);
+        best_polled = best_polled.min(polled);
+        ratios.push(polled / none);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = (ratios[(rounds - 1) / 2] + ratios[rounds / 2]) / 2.0;
+    println!(
+        "tick time (schedule + bridge): best of {rounds} {:.3} ms alone, {:.3} ms polled ({:+.1} %); median ratio {:+.1} % (rounds {:+.1} % to {:+.1} %)",
+        best_none * 1e3,
+        best_polled * 1e3,
+        (best_polled / best_none - 1.0) * 100.0,
+        (median - 1.0) * 100.0,
+        (ratios[0] - 1.0) * 100.0,
+        (ratios[rounds - 1] - 1.0) * 100.0
+    );
 }

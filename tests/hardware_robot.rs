@@ -369,6 +369,7 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
         .arg(&out)
         .arg(&config)
         .arg("--lcm=udpm://239.255.76.67:7672?ttl=0")
+        .arg("--bridge=127.0.0.1:5172")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -388,6 +389,19 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
     }
     assert!(moving(), "the robot never moved");
     std::thread::sleep(Duration::from_secs(3));
+    // The mbot_bridge protocol is served from the robot too (`--bridge`): SLAM_POSE
+    // as a pose2D_t frame, as the Python API's read_slam_pose asks for it.
+    let (mut ws, _) = tungstenite::connect("ws://127.0.0.1:5172").expect("the bridge serves");
+    ws.send(tungstenite::Message::text(
+        r#"{"type":"request","channel":"SLAM_POSE","dtype":"pose2D_t","as_bytes":true}"#,
+    ))
+    .unwrap();
+    let reply = ws.read().unwrap();
+    let _ = ws.close(None);
+    let tungstenite::Message::Binary(pose) = reply else {
+        panic!("SLAM_POSE: {reply:?}")
+    };
+    assert_eq!(pose.len(), 28);
     let signalled = botlab::hardware::safety::now_us() as f64 * 1e-6;
     let kill = std::process::Command::new("kill")
         .args(["-TERM", &child.id().to_string()])

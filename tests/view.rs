@@ -345,55 +345,13 @@ fn viewer(
     })
 }
 
-/// What a timed run's ticks took: the schedules (the status panel's tick time) and the
-/// view's observer after them.
-#[derive(Clone, Copy, Debug, Default)]
-struct TickTimes {
-    schedule_s: f64,
-    observer_s: f64,
-    ticks: u64,
-}
-
-/// Times the observer it wraps (the view's own cost in the tick loop) and adds up the
-/// schedule times of the ticks it hears of.
-struct Timed<T>(T, std::sync::Arc<std::sync::Mutex<TickTimes>>);
-
-impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for Timed<T> {
-    fn after_tick(
-        &mut self,
-        app: &mut bevy_app::App,
-        info: &botlab::run::tick_loop::TickInfo,
-    ) -> std::ops::ControlFlow<()> {
-        let t0 = Instant::now();
-        let flow = self.0.after_tick(app, info);
-        let mut g = self.1.lock().unwrap();
-        g.observer_s += t0.elapsed().as_secs_f64();
-        g.schedule_s += info.took_s;
-        g.ticks += 1;
-        flow
-    }
-}
-
-/// The unwatched run's stand-in for the view (its timer hears the ticks).
-struct Unwatched;
-
-impl botlab::run::hooks::TickObserver for Unwatched {
-    fn after_tick(
-        &mut self,
-        _app: &mut bevy_app::App,
-        _info: &botlab::run::tick_loop::TickInfo,
-    ) -> std::ops::ControlFlow<()> {
-        std::ops::ControlFlow::Continue(())
-    }
-}
-
 /// One smoke run: its `slam.tum`, wall time per tick, the messages the slowest viewer
 /// read, and its ticks' times.
 struct SmokeRun {
     slam: Vec<u8>,
     wall_per_tick_s: f64,
     frames: usize,
-    times: TickTimes,
+    times: common::TickTimes,
 }
 
 impl SmokeRun {
@@ -415,7 +373,7 @@ fn smoke_run(name: &str, viewers: usize, speed: Option<f64>) -> SmokeRun {
         ..Default::default()
     };
     let mut readers = Vec::new();
-    let timer = std::sync::Arc::new(std::sync::Mutex::new(TickTimes::default()));
+    let timer = std::sync::Arc::new(std::sync::Mutex::new(common::TickTimes::default()));
     if viewers > 0 {
         let (observer, server) =
             start_live("127.0.0.1:0".parse().unwrap(), SourceKind::Sim, None).unwrap();
@@ -437,11 +395,11 @@ fn smoke_run(name: &str, viewers: usize, speed: Option<f64>) -> SmokeRun {
         }
         hooks
             .observers
-            .push(Box::new(Timed(observer, timer.clone())));
+            .push(Box::new(common::Timed(observer, timer.clone())));
     } else {
         hooks
             .observers
-            .push(Box::new(Timed(Unwatched, timer.clone())));
+            .push(Box::new(common::Timed(common::Unwatched, timer.clone())));
     }
     let opts = RunOptions {
         out_dir: Some(dir.clone()),

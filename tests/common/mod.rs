@@ -149,3 +149,48 @@ pub fn drive_page(url: &str, shot: &Path, args: &[&str]) {
     assert!(out.status.success(), "the page failed a check:\n{text}");
     assert!(shot.exists());
 }
+
+/// What a timed run's ticks took: the schedules (the status panel's tick time) and the
+/// observer after them (the view's, the bridge's).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TickTimes {
+    /// The schedules, s.
+    pub schedule_s: f64,
+    /// The wrapped observer, s.
+    pub observer_s: f64,
+    /// Ticks heard of.
+    pub ticks: u64,
+}
+
+/// Times the observer it wraps (its own cost in the tick loop) and adds up the
+/// schedule times of the ticks it hears of.
+pub struct Timed<T>(pub T, pub std::sync::Arc<std::sync::Mutex<TickTimes>>);
+
+impl<T: botlab::run::hooks::TickObserver> botlab::run::hooks::TickObserver for Timed<T> {
+    fn after_tick(
+        &mut self,
+        app: &mut bevy_app::App,
+        info: &botlab::run::tick_loop::TickInfo,
+    ) -> std::ops::ControlFlow<()> {
+        let t0 = Instant::now();
+        let flow = self.0.after_tick(app, info);
+        let mut g = self.1.lock().unwrap();
+        g.observer_s += t0.elapsed().as_secs_f64();
+        g.schedule_s += info.took_s;
+        g.ticks += 1;
+        flow
+    }
+}
+
+/// The unwatched run's stand-in for the view (its timer hears the ticks).
+pub struct Unwatched;
+
+impl botlab::run::hooks::TickObserver for Unwatched {
+    fn after_tick(
+        &mut self,
+        _app: &mut bevy_app::App,
+        _info: &botlab::run::tick_loop::TickInfo,
+    ) -> std::ops::ControlFlow<()> {
+        std::ops::ControlFlow::Continue(())
+    }
+}
