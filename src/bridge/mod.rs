@@ -11,10 +11,12 @@
 
 pub mod channels;
 pub mod json;
+pub mod messages;
 pub mod modes;
 pub mod observer;
 pub mod publish;
 pub mod server;
+pub mod steer;
 pub mod wire;
 
 pub use self::channels::wall_clock_us;
