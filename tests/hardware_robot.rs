@@ -419,7 +419,10 @@ fn botlab_robot_stops_the_robot_and_closes_the_log_on_sigterm() {
     // The publisher's closing figures: messages went out, none failed.
     let published = stderr
         .lines()
-        .find_map(|l| l.strip_prefix("lcm: "))
+        .find_map(|l| {
+            l.strip_prefix("lcm: ")
+                .filter(|r| r.contains(" messages ("))
+        })
         .unwrap_or_else(|| panic!("no lcm summary in {stderr}"));
     let messages: u64 = published.split(' ').next().unwrap().parse().unwrap();
     assert!(messages > 0, "{published}");

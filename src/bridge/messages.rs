@@ -11,6 +11,7 @@ use super::modes::status_mode;
 use super::steer::Steering;
 use crate::control::plugin::Mission;
 use crate::core::{Mode, PoseEstimate, SensorInbox, TickClock};
+use crate::exploration::ExplorationState;
 use crate::geometry::{Pose2, StampedPose};
 use crate::lcm::codec::LcmMessage;
 use crate::lcm::lidar::{LidarMsg, LidarRay};
@@ -21,6 +22,19 @@ use crate::mapping::plugin::OccupancyMap;
 use crate::output::course_lcm::{app_particles_msg, map_due, path_msg};
 use crate::planning::plugin::{PathPlan, PlanStatus};
 use crate::sensor::Scan;
+
+/// EXPLORATION_STATUS's (state, status) for the explorer in `state`: STATE_* 0
+/// initializing, 1 exploring, 2 returning home, 3 completed, 4 failed; STATUS_* 0 in
+/// progress, 1 complete, 2 failed. Home with frontiers given up is completed.
+pub fn exploration_status(state: ExplorationState) -> (i8, i8) {
+    match state {
+        ExplorationState::Initializing => (0, 0),
+        ExplorationState::Exploring => (1, 0),
+        ExplorationState::ReturningHome => (2, 0),
+        ExplorationState::Completed | ExplorationState::FrontiersUnreachable => (3, 1),
+        ExplorationState::Failed => (4, 2),
+    }
+}
 
 /// One message: channel, type, LCM bytes.
 pub type Message2024 = (&'static str, &'static str, Vec<u8>);

@@ -7,10 +7,14 @@
 //! a client's publish; `json` writes a channel's message as the stock bridge does;
 //! `channels` keeps each channel's latest message; `server` serves the connections;
 //! `observer` steers the run and fills the channels after each tick; `modes` is what
-//! MBOT_SYSTEM_RESET does.
+//! MBOT_SYSTEM_RESET does. `steer` (what outside programs ask) and `messages` (the
+//! 2024 message set) serve LCM too: `lcm_live` is `--lcm` both ways, `lcm_in` what
+//! LCM messages ask.
 
 pub mod channels;
 pub mod json;
+pub mod lcm_in;
+pub mod lcm_live;
 pub mod messages;
 pub mod modes;
 pub mod observer;

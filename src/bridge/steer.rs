@@ -20,8 +20,12 @@ use crate::geometry::Pose2;
 use crate::mapping::plugin::OccupancyMap;
 use crate::planning::plugin::PathPlan;
 use crate::sensor::VelocityCommand;
-use crate::view::observer::DRIVE_EXPIRY;
 use crate::view::status::SourceKind;
+
+/// A held velocity command stops this long after the last one arrived: the Web App
+/// repeats its command every 100 ms while a key is held, so two may be lost, and the
+/// robot stands still within 0.6 s of the last (issue 22).
+pub const DRIVE_EXPIRY: std::time::Duration = std::time::Duration::from_millis(300);
 
 /// The state of a run's steering by outside programs.
 #[derive(Debug)]
@@ -79,7 +83,7 @@ impl Steering {
         }
     }
 
-    /// Ends a held drive 0.5 s after its last command.
+    /// Ends a held drive [`DRIVE_EXPIRY`] after its last command.
     pub fn expire(&mut self, app: &mut App) {
         if self.drive_at.is_some_and(|t| t.elapsed() > DRIVE_EXPIRY) {
             app.world_mut().resource_mut::<Teleop>().command = None;

@@ -284,13 +284,24 @@ pub struct LiveArgs {
     /// as fast as the CPU allows (the default).
     #[arg(long, value_parser = Speed::parse)]
     pub speed: Option<Speed>,
-    /// Publish the run live in the course's LCM types (SLAM_POSE, SLAM_PARTICLES,
-    /// SLAM_MAP once a second, LIDAR, ODOMETRY, TRUE_POSE, CONTROLLER_PATH) to this LCM
-    /// multicast URL (default LCM's own, udpm://239.255.76.67:7667?ttl=0: this host
-    /// only). Give the URL as `--lcm=URL` or after the log/scenario.
+    /// Put the run on LCM both ways in `--lcm-profile`'s channels and types: publish it
+    /// (SLAM_POSE, SLAM_PARTICLES, SLAM_MAP once a second, LIDAR, odometry, TRUE_POSE,
+    /// CONTROLLER_PATH, EXPLORATION_STATUS; in 2024 also SLAM_STATUS and MSG_CONFIRM),
+    /// and act on what other programs publish (paths on CONTROLLER_PATH; in 2024
+    /// PATH_REQUEST goals, MBOT_SYSTEM_RESET modes and MBOT_VEL_CMD teleop; in 2021
+    /// MBOT_MOTOR_COMMAND teleop). URL: LCM's multicast URL (default LCM's own,
+    /// udpm://239.255.76.67:7667?ttl=0: this host only). Give the URL as `--lcm=URL` or
+    /// after the log/scenario.
     #[arg(long, value_name = "URL", num_args = 0..=1,
           default_missing_value = crate::lcm::udpm::DEFAULT_URL, value_parser = UdpmUrl::parse)]
     pub lcm: Option<UdpmUrl>,
+    /// The LCM generation `--lcm` speaks: `2024` (MBOT_ODOMETRY, twist2D_t velocity
+    /// commands on MBOT_VEL_CMD, SLAM_STATUS, MBOT_SYSTEM_RESET, PATH_REQUEST,
+    /// MSG_CONFIRM; lidar thetas counter-clockwise; wall-clock utimes; mbot_gui, the
+    /// stock drivers) or `2021` (ODOMETRY, MBOT_MOTOR_COMMAND, clockwise thetas, the
+    /// run's clock; botgui).
+    #[arg(long, value_enum, default_value = "2024")]
+    pub lcm_profile: crate::lcm::profile::LcmProfile,
     /// Serve the cockpit (a web page: map, rays, particles, traces, status; goals, Drive
     /// Mode, pause, step, speed) on ADDR (default 127.0.0.1:8714; another address than
     /// loopback needs the token printed at start for controls). Paces at real time

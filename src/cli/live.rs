@@ -7,8 +7,8 @@ use std::sync::Arc;
 use anyhow::Result;
 
 use super::args::LiveArgs;
+use crate::bridge::lcm_live::LcmLive;
 use crate::run::hooks::{Hooks, Pace, Speed};
-use crate::run::lcm_live::LcmLive;
 use crate::view::status::SourceKind;
 
 /// The hooks of `run`, `replay` and `robot` (`source` says which) for `live`: paced when
@@ -48,7 +48,19 @@ pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hoo
         hooks.keep_running |= source == SourceKind::Sim;
     }
     if let Some(url) = &live.lcm {
-        hooks.observers.push(Box::new(LcmLive::open(url)?));
+        let map_path = std::path::absolute(out.join("map.map")).unwrap_or(out.join("map.map"));
+        let lcm = LcmLive::open(
+            url,
+            live.lcm_profile,
+            source,
+            map_path.display().to_string(),
+        )?;
+        eprintln!(
+            "lcm: {url}, {:?} profile: publishing, and listening to {}",
+            live.lcm_profile,
+            live.lcm_profile.listened().join(", ")
+        );
+        hooks.observers.push(Box::new(lcm));
     }
     Ok(hooks)
 }

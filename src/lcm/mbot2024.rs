@@ -216,6 +216,19 @@ impl LcmMessage for ExplorationStatusMsg {
     }
 }
 
+impl ExplorationStatusMsg {
+    /// The 2021 `exploration_status_t` (fingerprint 0x8d980c012cd857c6: `int64_t
+    /// utime; int32_t team_number; int8_t state; int8_t status`), team 0.
+    pub fn encode_2021(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        out.put(&0x8d98_0c01_2cd8_57c6u64.to_be_bytes());
+        out.put(&self.utime.to_be_bytes());
+        out.put(&0i32.to_be_bytes());
+        out.put(&[self.state as u8, self.status as u8]);
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

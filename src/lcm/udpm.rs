@@ -208,6 +208,22 @@ fn pack(
     Ok(out)
 }
 
+/// The channel and payload of a whole-message datagram (`LC02`); `None` for a
+/// fragment (`LC03`) or anything that is not an LCM datagram.
+pub fn short_message(datagram: &[u8]) -> Option<(&str, &[u8])> {
+    let magic = u32::from_be_bytes(datagram.get(..4)?.try_into().ok()?);
+    if magic != MAGIC_SHORT {
+        return None;
+    }
+    let rest = datagram.get(SHORT_HEADER_LEN..)?;
+    let nul = rest
+        .iter()
+        .take(MAX_CHANNEL_LEN + 1)
+        .position(|&b| b == 0)?;
+    let channel = std::str::from_utf8(&rest[..nul]).ok()?;
+    (!channel.is_empty()).then_some((channel, &rest[nul + 1..]))
+}
+
 /// A receiver's reading of datagrams, as LCM's (`_recv_short_message`,
 /// `_recv_message_fragment`): the message of each sequence number once all its
 /// fragments are in, in any order. For the tests of both ends.
@@ -389,5 +405,21 @@ mod tests {
             pack(0, "A", &big[..5_000_000], 100, 80).unwrap().len(),
             62_501
         );
+    }
+
+    #[test]
+    fn whole_message_datagrams_read_back_and_fragments_do_not() {
+        let d = datagrams(7, "CONTROLLER_PATH", &[1, 2, 3]).unwrap();
+        assert_eq!(
+            short_message(&d[0]),
+            Some(("CONTROLLER_PATH", &[1u8, 2, 3][..]))
+        );
+        let big = datagrams(8, "SLAM_MAP", &vec![0u8; 100_000]).unwrap();
+        assert!(big.len() > 1 && short_message(&big[0]).is_none());
+        assert_eq!(short_message(b"LC02"), None);
+        assert_eq!(short_message(b"XXXX\0\0\0\0A\0"), None);
+        let mut no_nul = d[0].clone();
+        no_nul.truncate(12);
+        assert_eq!(short_message(&no_nul), None);
     }
 }

@@ -57,6 +57,8 @@ impl Counters {
 /// queues (and drops when the queue is full), so the caller never waits on the network.
 #[derive(Debug)]
 pub struct UdpmPublisher {
+    /// The sending socket's port (its datagrams' source port).
+    local_port: Option<u16>,
     queue: Option<Sender<(&'static str, Vec<u8>)>>,
     thread: Option<JoinHandle<()>>,
     counters: Arc<Counters>,
@@ -86,6 +88,7 @@ impl UdpmPublisher {
 
     /// A publisher sending from `socket` to `to` (tests send to a unicast socket).
     fn start(socket: UdpSocket, to: std::net::SocketAddr) -> std::io::Result<Self> {
+        let local_port = socket.local_addr().ok().map(|a| a.port());
         let (tx, rx) = crossbeam_channel::bounded::<(&'static str, Vec<u8>)>(QUEUE_MESSAGES);
         let counters = Arc::new(Counters::default());
         let c = counters.clone();
@@ -111,6 +114,7 @@ impl UdpmPublisher {
                 }
             })?;
         Ok(Self {
+            local_port,
             queue: Some(tx),
             thread: Some(thread),
             counters,
@@ -128,6 +132,11 @@ impl UdpmPublisher {
             self.counters.dropped.fetch_add(1, Ordering::Relaxed);
         }
         queued
+    }
+
+    /// The port the datagrams are sent from (a receiver in this process skips them).
+    pub fn local_port(&self) -> Option<u16> {
+        self.local_port
     }
 
     /// The figures so far.

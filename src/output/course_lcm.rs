@@ -1,6 +1,6 @@
 //! The stack's state in the MBot course's LCM messages, for the two places that speak
 //! LCM: `slam.log` ([`super::slam_log`]) and the live publisher (`--lcm`,
-//! `run::lcm_live`). Reading only: building messages never changes a run.
+//! `bridge::lcm_live`). Reading only: building messages never changes a run.
 //!
 //! Stamps are the recording clock's (the estimate's, the scan's, the odometry's), as
 //! the course's own code stamps them; the map and the path carry the latest

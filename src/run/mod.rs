@@ -10,11 +10,10 @@
 //! | `eval::particle_bench` | a log | stepped | enough scans timed |
 //!
 //! [`hooks`] lets observers (a viewer, a live publisher) watch and steer `run` and
-//! `replay` between ticks, and paces their stepped time (`--speed`); [`lcm_live`] is
-//! one such observer (`--lcm`).
+//! `replay` between ticks, and paces their stepped time (`--speed`); `bridge::lcm_live`
+//! is one such observer (`--lcm`).
 
 pub mod hooks;
-pub mod lcm_live;
 pub mod replay;
 pub mod robot;
 pub mod scenario;
