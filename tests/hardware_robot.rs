@@ -125,6 +125,7 @@ fn looper_on_the_fake_robot_localizes_keeps_timesync_and_records_a_replayable_lo
         map: None,
         log: out.join("robot.log"),
         max_duration_s: Some(150.0),
+        over_lcm: None,
     };
     // Act.
     let (app, report) = run_robot(&cfg, &opts, Shared::default()).expect("run");
@@ -195,6 +196,7 @@ fn faults_silent_lidar_unplugged_board_and_corrupt_packets_stop_the_robot_and_re
         map: None,
         log: out.join("robot.log"),
         max_duration_s: Some(60.0),
+        over_lcm: None,
     };
     let shared = Shared::default();
     let (board, lidar) = (rig.board.control.clone(), rig.lidar.control.clone());
@@ -487,6 +489,7 @@ fn localize_task_on_the_map_stays_put_and_finds_the_true_pose() {
         map: Some(read_map(&common::root().join("assets/hex_arena.map")).unwrap()),
         log: out.join("robot.log"),
         max_duration_s: Some(4.0),
+        over_lcm: None,
     };
     // Act.
     let (app, report) = run_robot(&cfg, &opts, Shared::default()).expect("run");
@@ -528,6 +531,7 @@ fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_i
         map: None,
         log: out.join("robot.log"),
         max_duration_s: Some(120.0),
+        over_lcm: None,
     };
     const ROUNDS: usize = 4;
     let board = rig.board.control.clone();
@@ -625,4 +629,85 @@ fn checksum_valid_absurd_odometry_never_reaches_the_filter_and_its_log_replays_i
     assert!(steps <= limit, "{steps} ticks");
     assert_eq!(metrics["partial"], false);
     assert_eq!(metrics["odometry_gate"]["rejected"]["stamp_gap"], n);
+}
+
+#[test]
+fn over_lcm_the_looper_drives_beside_a_stock_robot_and_a_silent_lidar_stops_it() {
+    use botlab::hardware::fake::stock_lcm::FakeStockRobot;
+    use botlab::lcm::profile::LcmProfile;
+    use botlab::lcm::udpm::UdpmUrl;
+    let _rig = one_rig();
+    // Arrange: a stock robot on LCM (this test's own port, 7678), botlab beside it.
+    let rc = rig_config(17);
+    let url = UdpmUrl::parse("udpm://239.255.76.67:7678?ttl=0").unwrap();
+    let robot = FakeStockRobot::start(&rc, &url).expect("the fake stock robot starts");
+    let mut cfg = botlab::hardware::config::HardwareConfig {
+        robot: rc.robot,
+        start: rc.start,
+        ..Default::default()
+    };
+    cfg.looper.laps = 2;
+    cfg.looper.side_m = 0.8;
+    cfg.stack.filter.particles = 300;
+    let c = &mut cfg.stack.controller;
+    (c.kt, c.kr, c.max_linear_mps, c.max_angular_radps) = (1.5, 2.0, 0.25, 1.2);
+    c.position_tolerance_m = 0.03;
+    let out = common::scratch("hardware_over_lcm");
+    let opts = RobotOptions {
+        task: RobotTask::Looper,
+        map: None,
+        log: out.join("robot.log"),
+        max_duration_s: Some(120.0),
+        over_lcm: Some((url, LcmProfile::Y2024)),
+    };
+    // The lidar driver dies for 3 s once the robot is under way.
+    let silenced_at = std::sync::Arc::new(std::sync::Mutex::new(None::<f64>));
+    let at = silenced_at.clone();
+    let run = std::thread::scope(|s| {
+        let r = &robot;
+        s.spawn(move || {
+            std::thread::sleep(Duration::from_secs(8));
+            *at.lock().unwrap() = Some(botlab::hardware::safety::now_us() as f64 * 1e-6);
+            r.silence_lidar_for(Duration::from_secs(3));
+        });
+        run_robot(&cfg, &opts, Shared::default()).expect("run")
+    });
+    let (app, report) = run;
+    let truth = robot.world.truth();
+    let collisions = robot.world.lock().collisions();
+    let log = robot.log();
+    drop(robot);
+    print_report("over_lcm", &report);
+    // Assert: the laps done, localized, commands streamed at 20 Hz, and zeros while
+    // the lidar was silent (from the watchdog's timeout on) until it spoke again.
+    assert_eq!(format!("{:?}", report.mission_status), "Completed");
+    assert_eq!(collisions, 0);
+    let (mean, _, last) = localization_error(&app, &truth);
+    eprintln!("over_lcm localization: mean {mean:.4} m, final {last:.4} m");
+    assert!(
+        mean <= 0.05 && last <= 0.05,
+        "mean {mean:.4} m, final {last:.4} m"
+    );
+    let rate = log.commands.len() as f64 / report.wall_time_s;
+    eprintln!(
+        "over_lcm: {} MBOT_VEL_CMD at {rate:.1} Hz",
+        log.commands.len()
+    );
+    assert!(rate >= 15.0, "{rate} Hz");
+    let t0 = silenced_at.lock().unwrap().expect("the lidar was silenced");
+    let timeout = cfg.watchdog_timeout_s;
+    let during: Vec<_> = log
+        .commands
+        .iter()
+        .filter(|c| c.0 > t0 + timeout + 0.1 && c.0 < t0 + 2.9)
+        .collect();
+    assert!(
+        !during.is_empty(),
+        "commands kept coming while the lidar was silent"
+    );
+    assert!(
+        during.iter().all(|c| c.1 == 0.0 && c.2 == 0.0),
+        "moving while the lidar was silent: {during:?}"
+    );
+    assert_eq!(log.commands.last().map(|c| (c.1, c.2)), Some((0.0, 0.0)));
 }

@@ -354,6 +354,14 @@ pub struct RobotArgs {
     /// Stop after this many seconds.
     #[arg(long, value_parser = positive_seconds)]
     pub duration: Option<f64>,
+    /// Run beside the stock serial server and lidar driver: take LIDAR and
+    /// MBOT_ODOMETRY (ODOMETRY with `--lcm-profile 2021`) from LCM at URL instead of the
+    /// serial ports, and send the command as MBOT_VEL_CMD (MBOT_MOTOR_COMMAND) every 50
+    /// ms; the watchdog stops the robot when either stream stops. URL default
+    /// udpm://239.255.76.67:7667?ttl=0. Put it last or write `--over-lcm=URL`.
+    #[arg(long, value_name = "URL", num_args = 0..=1,
+          default_missing_value = crate::lcm::udpm::DEFAULT_URL, value_parser = UdpmUrl::parse)]
+    pub over_lcm: Option<UdpmUrl>,
     /// Watching the robot (`--speed` does not apply: it runs on the wall clock).
     #[command(flatten)]
     pub live: LiveArgs,

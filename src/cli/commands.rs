@@ -255,6 +255,7 @@ pub fn robot(args: RobotArgs) -> Result<ExitCode> {
         map,
         log: log.clone(),
         max_duration_s: args.duration,
+        over_lcm: args.over_lcm.map(|url| (url, args.live.lcm_profile)),
     };
     crate::output::files::clear_outputs(&out)?;
     let mut hooks = live_hooks(&args.live, SourceKind::Robot, &out)?;

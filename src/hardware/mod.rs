@@ -6,12 +6,16 @@
 //! per serial port (`board_link`, `lidar_link`) talks to the devices and sends what it
 //! received to the schedule over a crossbeam channel; `plugin` adapts that to the
 //! `Sense` and `Actuate` stages; `recorder` writes every received message to an LCM
-//! log. `fake` holds a fake board and lidar on pseudo-terminals, for the tests.
+//! log. `lcm_link` takes the inputs from LCM and sends the command there instead, beside
+//! the stock serial server and lidar driver (`botlab robot --over-lcm`). `fake` holds a
+//! fake board and lidar on pseudo-terminals, and a fake stock robot on LCM, for the
+//! tests.
 
 pub mod board_link;
 pub mod config;
 pub mod encoder_odometry;
 pub mod fake;
+pub mod lcm_link;
 pub mod lidar_link;
 pub mod lidar_turns;
 pub mod mbot_frame;

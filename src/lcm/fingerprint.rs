@@ -190,7 +190,7 @@ mod tests {
     fn every_definition_hashes_to_the_readme_fingerprint() {
         let defs = assets();
         // The README table's fingerprints (particle_t is nested only, so not in it).
-        let expected: [(&str, u64); 11] = [
+        let expected: [(&str, u64); 13] = [
             ("lidar_t", 0x89dc5b879a5056cf),
             ("pose_xyt_t", 0x1f317af1246276ac),
             ("odometry_t", 0x1f317af1246276ac),
@@ -202,6 +202,9 @@ mod tests {
             ("particles_t", 0xe2a767ec6d2ab420),
             ("robot_path_t", 0xefadf583af374079),
             ("particle_t", ParticleMsg::FINGERPRINT),
+            // ../shared/docs/mbot-stack-2024.md, section 1.3 (the 2021 counterparts).
+            ("exploration_status_t", 0x8d980c012cd857c6),
+            ("message_received_t", 0x1eae5c6080a6edc7),
         ];
         assert_eq!(
             defs.len(),

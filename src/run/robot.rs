@@ -55,6 +55,9 @@ pub struct RobotOptions {
     pub log: PathBuf,
     /// Stop after this long, s (`None`: when the task is done or on a stop signal).
     pub max_duration_s: Option<f64>,
+    /// Inputs and commands over LCM at this URL, in this profile, instead of the
+    /// serial ports (`--over-lcm`; `None`: the serial ports).
+    pub over_lcm: Option<(crate::lcm::udpm::UdpmUrl, crate::lcm::profile::LcmProfile)>,
 }
 
 /// What a run did.
@@ -140,10 +143,19 @@ pub fn run_robot_with(
         events: tx,
         log: recorder.tx.clone(),
     };
-    threads
-        .handles
-        .push(spawn_link("mbot-board", ctx.clone(), run_board)?);
-    threads.handles.push(spawn_link("rplidar", ctx, run_lidar)?);
+    match opts.over_lcm {
+        None => {
+            threads
+                .handles
+                .push(spawn_link("mbot-board", ctx.clone(), run_board)?);
+            threads.handles.push(spawn_link("rplidar", ctx, run_lidar)?);
+        }
+        Some((url, profile)) => threads.handles.push(
+            std::thread::Builder::new()
+                .name("lcm-link".into())
+                .spawn(move || crate::hardware::lcm_link::run_lcm_link(ctx, url, profile))?,
+        ),
+    }
     let task = match opts.task {
         RobotTask::Looper => Some(Task::Looper {
             laps: cfg.looper.laps,

@@ -6,6 +6,7 @@
 pub mod board;
 pub mod lidar;
 pub mod pty;
+pub mod stock_lcm;
 pub mod world;
 
 use std::path::PathBuf;
@@ -39,6 +40,19 @@ pub struct RigConfig {
     pub seed: u64,
 }
 
+impl RigConfig {
+    /// The physics of this rig, running.
+    pub fn start_world(&self) -> Result<FakeWorld, String> {
+        FakeWorld::start(
+            self.world.clone(),
+            self.start,
+            self.robot,
+            self.odometry_noise,
+            self.seed,
+        )
+    }
+}
+
 /// A world with a fake board and a fake lidar plugged in.
 pub struct FakeRig {
     /// The lidar (drop it first: it reads the world).
@@ -55,13 +69,7 @@ impl FakeRig {
     /// Starts the world and plugs both devices in under a scratch folder named `name`.
     pub fn start(name: &str, cfg: &RigConfig) -> Result<Self, String> {
         let dir = pty::link_dir(name);
-        let world = FakeWorld::start(
-            cfg.world.clone(),
-            cfg.start,
-            cfg.robot,
-            cfg.odometry_noise,
-            cfg.seed,
-        )?;
+        let world = cfg.start_world()?;
         let board = FakeBoard::start(
             dir.join("mbot_lcm"),
             cfg.board_hz,
