@@ -74,3 +74,34 @@ fn the_report_models_eight_lane_casts_give_the_same_slam_tum_with_one_and_two_th
         "the report's models weigh otherwise than the defaults"
     );
 }
+
+/// `botlab ARGS --out DIR` in a folder of its own; the bytes of its slam.tum.
+fn slam_tum_of(tag: &str, args: &[&str]) -> Vec<u8> {
+    let out = common::scratch(&format!("determinism_{tag}"));
+    let status = Command::new(env!("CARGO_BIN_EXE_botlab"))
+        .args(args)
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .current_dir(common::root())
+        .status()
+        .expect("botlab runs");
+    assert!(status.success(), "{args:?}");
+    std::fs::read(out.join("slam.tum")).expect("slam.tum written")
+}
+
+#[test]
+fn the_looper_and_the_drive_square_replay_are_identical_with_lcm_listening() {
+    // Port 7680, this test's own; botlab listens on it too (nobody publishes there).
+    let lcm = "--lcm=udpm://239.255.76.67:7680?ttl=0";
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let log = log.to_str().unwrap();
+    for (name, args) in [
+        ("looper", vec!["run", "scenarios/looper.ron"]),
+        ("drive_square", vec!["replay", log]),
+    ] {
+        let quiet = slam_tum_of(&format!("{name}_quiet"), &args);
+        let with_lcm = slam_tum_of(&format!("{name}_lcm"), &[&args[..], &[lcm]].concat());
+        assert!(!quiet.is_empty(), "{name}");
+        assert!(quiet == with_lcm, "{name}: slam.tum differs with --lcm");
+    }
+}

@@ -2,7 +2,8 @@
 //! default 7667): another program's CONTROLLER_PATH is followed and confirmed on
 //! MSG_CONFIRM, PATH_REQUEST is planned and driven, MBOT_SYSTEM_RESET changes the mode
 //! SLAM_STATUS reports, MBOT_VEL_CMD drives and the robot stops once commands stop; in
-//! the 2021 profile ODOMETRY and EXPLORATION_STATUS's 2021 type go out instead.
+//! the 2021 profile ODOMETRY and EXPLORATION_STATUS's 2021 type go out instead; a
+//! replay at `--speed 1` publishes every channel at its recording time (port 7679).
 
 mod common;
 
@@ -248,4 +249,86 @@ fn the_2021_profile_publishes_odometry_and_the_2021_exploration_status() {
         "the 2021 type"
     );
     assert_eq!(e.len(), 8 + 8 + 4 + 2);
+}
+
+#[test]
+fn a_replay_at_speed_1_publishes_every_channel_at_its_recording_time() {
+    // The course log's lidar turns at ~12 Hz, faster than the 10 Hz tick: the replay
+    // is paced by its scans and shows the odometry and truth with them.
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let url = UdpmUrl::parse("udpm://239.255.76.67:7679?ttl=0").unwrap();
+    let channels = ["SLAM_POSE", "TRUE_POSE", "ODOMETRY", "LIDAR"];
+    let rx = UdpmReceiver::open(&url, &channels, None).expect("listen on 7679");
+    let out = common::scratch("lcm_replay_paced").join("out");
+    let _botlab = common::start_botlab(
+        "lcm: udpm://",
+        &[
+            "replay",
+            log.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--speed",
+            "1",
+            "--lcm-profile",
+            "2021",
+            &format!("--lcm={url}"),
+        ],
+    );
+    // (arrival on the wall clock, recording time), s, per channel.
+    let mut heard: BTreeMap<&str, Vec<(f64, f64)>> = BTreeMap::new();
+    let t0 = Instant::now();
+    let mut quiet_since = Instant::now();
+    while quiet_since.elapsed() < Duration::from_secs(3) && t0.elapsed() < Duration::from_secs(90) {
+        let Some(m) = rx.try_recv() else {
+            std::thread::sleep(Duration::from_millis(1));
+            continue;
+        };
+        quiet_since = Instant::now();
+        let Some(&c) = channels.iter().find(|c| **c == m.channel) else {
+            continue;
+        };
+        let utime = match c {
+            "LIDAR" => {
+                botlab::lcm::lidar::LidarMsg::decode(&m.payload)
+                    .unwrap()
+                    .utime
+            }
+            _ => PoseMsg::decode(&m.payload).unwrap().utime,
+        };
+        heard
+            .entry(c)
+            .or_default()
+            .push((t0.elapsed().as_secs_f64(), utime as f64 * 1e-6));
+    }
+    for c in channels {
+        assert!(
+            heard.get(c).is_some_and(|v| v.len() > 100),
+            "{c}: {heard:?}"
+        );
+    }
+    // Each record's publication less its recording time: the same for every record of
+    // every channel on one clock; the spread is the largest lag.
+    let offsets = heard.values().flatten().map(|(wall, rec)| wall - rec);
+    let (lo, hi) = offsets.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| {
+        (lo.min(o), hi.max(o))
+    });
+    let last = |c: &str| heard[c].last().unwrap().0;
+    let gap = last("SLAM_POSE") - last("TRUE_POSE");
+    let span = |c: &str| heard[c].last().unwrap().0 - heard[c][0].0;
+    eprintln!(
+        "replay --speed 1: last SLAM_POSE {gap:+.3} s after the last TRUE_POSE; largest lag of a record {:.3} s; \
+         SLAM_POSE over {:.1} s, TRUE_POSE over {:.1} s of wall time; {:?} messages",
+        hi - lo,
+        span("SLAM_POSE"),
+        span("TRUE_POSE"),
+        heard.iter().map(|(c, v)| (*c, v.len())).collect::<Vec<_>>()
+    );
+    // The figures are printed against the issue's 0.2 s; the bound asserted leaves room
+    // for a loaded machine (before this pacing, the estimate trailed by over 5 s).
+    assert!(
+        gap.abs() < 0.5 && hi - lo < 0.5,
+        "gap {gap} s, lag {} s",
+        hi - lo
+    );
 }

@@ -107,3 +107,89 @@ fn the_reference_arrives_in_bursts_and_retimes_to_an_even_rate() {
         "{even} {lo} {hi}"
     );
 }
+
+#[test]
+fn the_drive_square_written_as_a_2024_log_replays_as_the_original() {
+    use botlab::lcm::codec::LcmMessage;
+    use botlab::lcm::lidar::LidarMsg;
+    use botlab::lcm::log::ReadMode;
+    use botlab::lcm::log_io::{LogFile, LogWriter};
+    use botlab::lcm::types::PoseMsg;
+    // Arrange: the log as the 2024 software would have recorded it: MBOT_ODOMETRY,
+    // thetas counter-clockwise, utimes on a 2026 wall clock, an IMU message of the
+    // 2024 type (a fingerprint the 2021 decoder refuses), no 2021 motor commands.
+    let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
+    let file = LogFile::open(&log).expect("the log reads");
+    let shift_us: i64 = 284_000_000_000_000;
+    let dir = common::scratch("replay_drive_square_2024");
+    let path = dir.join("drive_square_2024.log");
+    let mut w = LogWriter::create(&path).unwrap();
+    let mut imu_written = false;
+    for ev in file.read(ReadMode::Strict).events {
+        let t = ev.timestamp_us + shift_us;
+        match ev.channel.as_str() {
+            "LIDAR" => {
+                let mut m = LidarMsg::decode(ev.data).unwrap();
+                m.utime += shift_us;
+                for r in &mut m.rays {
+                    r.theta = (-f64::from(r.theta)).rem_euclid(std::f64::consts::TAU) as f32;
+                    r.time += shift_us;
+                }
+                w.write_event(t, "LIDAR", &m.encode()).unwrap();
+            }
+            "ODOMETRY" | "TRUE_POSE" => {
+                let mut p = PoseMsg::decode(ev.data).unwrap();
+                p.utime += shift_us;
+                let channel = match ev.channel.as_str() {
+                    "ODOMETRY" => "MBOT_ODOMETRY",
+                    c => c,
+                };
+                w.write_event(t, channel, &p.encode()).unwrap();
+            }
+            "MBOT_IMU" if !imu_written => {
+                let mut data = vec![0x12, 0x34, 0x56, 0x78, 0x9a, 0xbc, 0xde, 0xf0];
+                data.extend_from_slice(&[0; 40]);
+                w.write_event(t, "MBOT_IMU", &data).unwrap();
+                imu_written = true;
+            }
+            _ => {}
+        }
+    }
+    w.flush().unwrap();
+    drop(w);
+    let read = |p: &std::path::Path| SensorStream::from_lcm(p, "TRUE_POSE", &ScanTiming::default());
+    let original = read(&log).unwrap();
+    let rewritten = read(&path).expect("the 2024 log reads");
+    // Assert: the same scans in the stack's convention, the same odometry, then the
+    // same figures from the replay.
+    assert_eq!(
+        rewritten.generation,
+        Some(botlab::lcm::profile::LcmProfile::Y2024)
+    );
+    assert_eq!(rewritten.skipped_channels.get("MBOT_IMU"), Some(&1));
+    assert_eq!(rewritten.scans.len(), original.scans.len());
+    assert_eq!(rewritten.odometry.len(), original.odometry.len());
+    for (a, b) in rewritten.scans.iter().zip(&original.scans) {
+        for (x, y) in a.beams.iter().zip(&b.beams) {
+            let d = botlab::geometry::wrap_angle(f64::from(x.angle_rad - y.angle_rad));
+            assert!(d.abs() < 1e-5 && x.range_m == y.range_m, "{x:?} {y:?}");
+        }
+    }
+    let opts = |name: &str| ReplayOptions {
+        stack: StackConfig::default(),
+        map: None,
+        seed: 1,
+        out_dir: dir.join(name),
+        progress: false,
+        start: None,
+    };
+    let m21 = replay(&log, original, &opts("y2021")).unwrap();
+    let m24 = replay(&path, rewritten, &opts("y2024")).unwrap();
+    let (a, b) = (
+        m21.retimed_reference.unwrap().pose_error_mean_m,
+        m24.retimed_reference.unwrap().pose_error_mean_m,
+    );
+    eprintln!("drive square, 2021 log {a:.4} m, as a 2024 log {b:.4} m");
+    assert_eq!(m24.scans, m21.scans);
+    assert!((a - b).abs() < 0.003, "2021 {a} m, 2024 {b} m");
+}

@@ -79,6 +79,7 @@ def check_2024(lcm, botlab, scenario, out, gen, url):
 
     types = {
         "SLAM_POSE": m.pose2D_t, "MBOT_ODOMETRY": m.pose2D_t, "TRUE_POSE": m.pose2D_t,
+        "MBOT_ODOMETRY_RESET": m.pose2D_t,
         "LIDAR": m.lidar_t, "SLAM_PARTICLES": m.particles_t, "SLAM_MAP": m.occupancy_grid_t,
         "CONTROLLER_PATH": m.path2D_t, "SLAM_STATUS": m.slam_status_t,
         "MSG_CONFIRM": m.mbot_message_received_t, "EXPLORATION_STATUS": m.exploration_status_t,
@@ -91,6 +92,9 @@ def check_2024(lcm, botlab, scenario, out, gen, url):
     if not ok:
         proc.kill()
         return False
+    reset = ear.counts["MBOT_ODOMETRY_RESET"] == 1
+    print(f"{'ok' if reset else 'FAIL'} one MBOT_ODOMETRY_RESET at the start")
+    ok &= reset
     pose = ear.latest["SLAM_POSE"]
     ok &= abs(time.time() * 1e6 - pose.utime) < 5e6
     print(f"{'ok' if ok else 'FAIL'} SLAM_POSE utime is the wall clock ({pose.utime})")

@@ -18,11 +18,14 @@ use bevy_app::App;
 use super::channels::wall_clock_us;
 use super::lcm_in::act_of;
 use super::messages::{Messages2024, exploration_status};
+use super::publish::Act;
 use super::steer::Steering;
+use crate::core::{PoseEstimate, SensorInbox};
 use crate::exploration::plugin::Exploration;
 use crate::lcm::codec::{LcmMessage, seconds_to_utime};
 use crate::lcm::mbot2024::{ExplorationStatusMsg, MessageReceivedMsg};
 use crate::lcm::profile::LcmProfile;
+use crate::lcm::types::PoseMsg;
 use crate::lcm::udpm::UdpmUrl;
 use crate::lcm::udpm_receiver::UdpmReceiver;
 use crate::lcm::udpm_sender::{PublishStats, UdpmPublisher};
@@ -41,6 +44,8 @@ pub struct LcmLive {
     messages2021: TickMessages,
     messages2024: Messages2024,
     steering: Steering,
+    /// What the run is on.
+    source: SourceKind,
     /// The EXPLORATION_STATUS (state, status) last sent.
     exploration: Option<(i8, i8)>,
     /// Messages received that did not decode as their channel's type.
@@ -68,6 +73,7 @@ impl LcmLive {
             messages2021: TickMessages::default(),
             messages2024: Messages2024::new(map_path),
             steering: Steering::new(source, "lcm"),
+            source,
             exploration: None,
             undecodable: 0,
         })
@@ -105,6 +111,27 @@ impl LcmLive {
         }
     }
 
+    /// MBOT_ODOMETRY_RESET with the pose the run starts from, as the stock SLAM sends
+    /// it when an instance starts, and the odometry clients see restarted there. Only
+    /// in simulation, where botlab is the board: a recording's odometry cannot be reset,
+    /// and on the robot a reset would move the odometry under the running filter
+    /// (botlab keeps one instance across mode switches, so it sends no more).
+    fn reset_odometry(&mut self, app: &mut App, now: i64) {
+        let p = app.world().resource::<PoseEstimate>().pose_now;
+        let m = PoseMsg {
+            utime: now,
+            x: p.x as f32,
+            y: p.y as f32,
+            theta: p.theta as f32,
+        };
+        if let Some(o) = app.world().resource::<SensorInbox>().odometry.last() {
+            self.steering.odometry = Some(o.pose);
+        }
+        self.steering
+            .apply(app, Act::OdometryReset(p.x, p.y, p.theta));
+        self.publisher.publish("MBOT_ODOMETRY_RESET", m.encode());
+    }
+
     /// A utime on this profile's clock: the wall clock (2024) or the run's (2021).
     fn utime(&self, app: &App) -> i64 {
         match self.profile {
@@ -122,6 +149,9 @@ impl TickObserver for LcmLive {
         match self.profile {
             LcmProfile::Y2024 => {
                 let first = info.ticks == 1;
+                if first && self.source == SourceKind::Sim {
+                    self.reset_odometry(app, now);
+                }
                 for (channel, _, payload) in
                     self.messages2024
                         .collect(app, &mut self.steering, first, now)

@@ -1,9 +1,10 @@
 //! The 2024 MBot's messages of a run after each tick (section 2.2 of
 //! `../shared/docs/mbot-stack-2024.md`), as the stock SLAM, drivers and planner would
 //! send them: SLAM_STATUS; SLAM_POSE and SLAM_PARTICLES at each new estimate;
-//! MBOT_ODOMETRY; LIDAR (thetas counter-clockwise); TRUE_POSE in simulation; SLAM_MAP
-//! once a second; CONTROLLER_PATH at the start (the task's waypoints, or empty), at
-//! each new plan and once a second. Every utime is the wall clock, µs. Reading only.
+//! MBOT_ODOMETRY; LIDAR (thetas counter-clockwise); TRUE_POSE in simulation (the
+//! odometry and truth on one clock with the scans, [`OneClock`]); SLAM_MAP once a
+//! second; CONTROLLER_PATH at the start (the task's waypoints, or empty), at each new
+//! plan and once a second. Every utime is the wall clock, µs. Reading only.
 
 use bevy_app::App;
 
@@ -20,6 +21,7 @@ use crate::lcm::slam_types::OccupancyGridMsg;
 use crate::lcm::types::PoseMsg;
 use crate::mapping::plugin::OccupancyMap;
 use crate::output::course_lcm::{app_particles_msg, map_due, path_msg};
+use crate::output::one_clock::OneClock;
 use crate::planning::plugin::{PathPlan, PlanStatus};
 use crate::sensor::Scan;
 
@@ -48,6 +50,8 @@ pub struct Messages2024 {
     plans_sent: Option<u64>,
     /// The path being driven (the planner's, the task's or a client's).
     path: Vec<(f64, f64)>,
+    /// The odometry and poses delivered ahead of the scans.
+    clock: OneClock,
 }
 
 impl Messages2024 {
@@ -57,6 +61,7 @@ impl Messages2024 {
             map_path,
             plans_sent: None,
             path: Vec::new(),
+            clock: OneClock::default(),
         }
     }
 
@@ -106,7 +111,8 @@ impl Messages2024 {
             }
         }
         let inbox = w.resource::<SensorInbox>();
-        if let Some(o) = inbox.odometry.last() {
+        let shown = self.clock.take(inbox);
+        if let Some(o) = shown.odometry.last() {
             steering.odometry = Some(o.pose);
             let shown = steering.shown_odometry(o.pose);
             put("MBOT_ODOMETRY", "pose2D_t", stamped(shown).encode());
@@ -114,7 +120,7 @@ impl Messages2024 {
         for s in &inbox.scans {
             put("LIDAR", "lidar_t", lidar_2024(s, now).encode());
         }
-        if let Some(t) = inbox.truth.last() {
+        if let Some(t) = shown.truth.last() {
             put("TRUE_POSE", "pose2D_t", stamped(t.pose).encode());
         }
         let each_second = first || map_due(w.resource::<TickClock>().tick);

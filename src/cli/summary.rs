@@ -27,7 +27,7 @@ pub fn print_metrics(m: &Metrics) {
             m.name,
             m.mode,
             m.scans,
-            m.sim_time_s,
+            m.log_time_s.unwrap_or(m.sim_time_s),
             m.wall_time_s,
             m.speed_x_real_time,
             m.scans_skipped,

@@ -47,6 +47,11 @@ pub struct SensorInbox {
     pub known_poses: Vec<StampedPose>,
     /// True once the source has nothing more to deliver (end of a log).
     pub finished: bool,
+    /// When the source delivered odometry and reference poses ahead of its scans (a
+    /// replay whose lidar is faster than the tick): the recording time this tick's scan
+    /// stands for, up to which a viewer shows the records now, the rest on later ticks.
+    /// `None`: everything delivered belongs to this tick.
+    pub shown_until_s: Option<f64>,
 }
 
 /// The scan being processed this tick, de-skewed to its reference time, with the

@@ -94,6 +94,16 @@ impl LidarMsg {
         }
     }
 
+    /// [`Self::to_scan`] for a driver whose thetas turn counter-clockwise (the 2024
+    /// MBot's): each beam at robot-frame angle `wrap(theta)`.
+    pub fn to_scan_counter_clockwise(&self) -> Scan {
+        let mut scan = self.to_scan();
+        for b in &mut scan.beams {
+            b.angle_rad = wrap_angle(-f64::from(b.angle_rad)) as f32;
+        }
+        scan
+    }
+
     /// A message from a scan, in the course's convention (`thetas` clockwise in
     /// [0, 2π)); intensities are 0.
     pub fn from_scan(scan: &Scan) -> Self {

@@ -18,6 +18,7 @@ use crate::lcm::types::PoseMsg;
 use crate::localization::particles::Particles;
 use crate::localization::plugin::ParticleSet;
 use crate::mapping::plugin::OccupancyMap;
+use crate::output::one_clock::OneClock;
 use crate::output::record::RunRecord;
 use crate::planning::plugin::PathPlan;
 
@@ -91,13 +92,16 @@ pub fn path_msg(path: &[(f64, f64)], t: f64) -> RobotPathMsg {
 }
 
 /// The messages of each tick, for a live listener: SLAM_POSE and SLAM_PARTICLES at
-/// each new estimate, every LIDAR, ODOMETRY and TRUE_POSE the source delivered,
+/// each new estimate, every LIDAR the source delivered and every ODOMETRY and TRUE_POSE
+/// on one clock with the scans ([`OneClock`]),
 /// SLAM_MAP on [`map_due`] ticks, and CONTROLLER_PATH when a new plan is made (and with
 /// each map while there is one, for listeners that joined late).
 #[derive(Debug, Default)]
 pub struct TickMessages {
     /// The planner's plan count when the path was last sent.
     plans_sent: Option<u64>,
+    /// The odometry and poses delivered ahead of the scans.
+    clock: OneClock,
 }
 
 impl TickMessages {
@@ -117,17 +121,18 @@ impl TickMessages {
             }
         }
         let inbox = w.resource::<SensorInbox>();
+        let shown = self.clock.take(inbox);
         for s in &inbox.scans {
             out.push(("LIDAR", LidarMsg::from_scan(s).encode()));
         }
-        for o in &inbox.odometry {
+        for o in &shown.odometry {
             let p = StampedPose {
                 t: o.time_s,
                 pose: o.pose,
             };
             out.push(("ODOMETRY", PoseMsg::from_stamped(&p).encode()));
         }
-        for p in &inbox.truth {
+        for p in &shown.truth {
             out.push(("TRUE_POSE", PoseMsg::from_stamped(p).encode()));
         }
         let t = latest_estimate_s(app);

@@ -6,6 +6,7 @@ pub mod coverage;
 pub mod files;
 pub mod localization_csv;
 pub mod metrics;
+pub mod one_clock;
 pub mod record;
 pub mod render;
 pub mod report;

@@ -160,6 +160,9 @@ pub struct LogFacts {
     pub odometry_gate: GateCounts,
     /// Gaps in the log's stamps the replay skipped over, and how long they were, s.
     pub gaps_skipped: (u64, f64),
+    /// The recording time the replay went through, s: from its first record to the
+    /// last, less the gaps skipped.
+    pub log_time_s: f64,
 }
 
 /// What the driver knows of a run beyond the app: its name, source, seed and timing.
@@ -276,7 +279,7 @@ pub struct Metrics {
     /// Wall-clock time of the run (not of the output writing), s.
     pub wall_time_s: f64,
     /// How many times faster than real time the run went: `sim_time_s / wall_time_s`
-    /// (about 1 on the robot's wall clock; a replay's speed otherwise).
+    /// (about 1 on the robot's wall clock), for a replay `log_time_s / wall_time_s`.
     pub speed_x_real_time: f64,
     /// Ticks longer than the period (on the robot's wall clock).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -360,6 +363,11 @@ pub struct Metrics {
     /// The recording time those gaps spanned, s (replay only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gaps_skipped_s: Option<f64>,
+    /// The recording time the replay went through, s (replay only): from its first
+    /// record to the last, less the gaps skipped. `sim_time_s` counts ticks, which a
+    /// lidar faster than 10 Hz makes more than the log's span.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_time_s: Option<f64>,
 }
 
 impl Metrics {
@@ -464,7 +472,7 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         sim_time_s: facts.sim_time_s,
         wall_time_s: facts.wall_time_s,
         speed_x_real_time: if facts.wall_time_s > 0.0 {
-            facts.sim_time_s / facts.wall_time_s
+            log.as_ref().map_or(facts.sim_time_s, |l| l.log_time_s) / facts.wall_time_s
         } else {
             0.0
         },
@@ -507,7 +515,8 @@ pub fn collect_metrics(app: &App, facts: &RunFacts) -> Metrics {
         records: log.as_ref().map(|l| l.records.clone()),
         odometry_gate: log.as_ref().map(|l| l.odometry_gate.clone()),
         gaps_skipped: log.as_ref().map(|l| l.gaps_skipped.0),
-        gaps_skipped_s: log.map(|l| l.gaps_skipped.1),
+        gaps_skipped_s: log.as_ref().map(|l| l.gaps_skipped.1),
+        log_time_s: log.map(|l| l.log_time_s),
     }
 }
 

@@ -139,13 +139,17 @@ pub fn open_log(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
 fn open_lcm(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     let poses = opts.poses_channel.as_deref().unwrap_or("TRUE_POSE");
     let stream = SensorStream::from_lcm(path, poses, &opts.timing)?;
+    let odometry = match stream.generation {
+        Some(crate::lcm::profile::LcmProfile::Y2024) => "MBOT_ODOMETRY",
+        _ => "ODOMETRY",
+    };
     if let Some(asked) = &opts.poses_channel
         && stream.known.is_empty()
     {
         let mut channels: Vec<&str> = stream.skipped_channels.keys().map(String::as_str).collect();
         for (c, present) in [
             ("LIDAR", !stream.scans.is_empty() || stream.short_scans > 0),
-            ("ODOMETRY", !stream.odometry.is_empty()),
+            (odometry, !stream.odometry.is_empty()),
             ("TRUE_POSE", !stream.truth.is_empty()),
         ] {
             if present {
@@ -162,7 +166,7 @@ fn open_lcm(path: &Path, opts: &LogOptions) -> Result<OpenedLog> {
     let mut counts = RecordCounts::default();
     let s = &stream;
     RecordCounts::add(&mut counts.read, "LIDAR", s.scans.len() + s.short_scans);
-    RecordCounts::add(&mut counts.read, "ODOMETRY", s.odometry.len());
+    RecordCounts::add(&mut counts.read, odometry, s.odometry.len());
     RecordCounts::add(&mut counts.read, "TRUE_POSE", s.truth.len());
     RecordCounts::add(&mut counts.used, "scans", s.scans.len());
     RecordCounts::add(&mut counts.used, "odometry", s.odometry.len());

@@ -40,6 +40,19 @@ pub struct ReplayState {
 }
 
 impl ReplayState {
+    /// When the tick due at stepped time `due_s` is to be shown, in stepped time, so
+    /// that every record is shown at its own recording time: at the end of the scan it
+    /// will deliver, when that scan is behind the tick (a lidar faster than 10 Hz), else
+    /// at `due_s`. Pacing by it lets a replay at `--speed 1` keep up with its log.
+    pub fn paced_s(&self, due_s: f64) -> f64 {
+        let scan_due = self
+            .stream
+            .scans
+            .get(self.next[0])
+            .map_or(f64::INFINITY, scan_end);
+        due_s.min(scan_due - self.start_s)
+    }
+
     /// True once everything was delivered.
     pub fn finished(&self) -> bool {
         let s = &self.stream;
@@ -76,6 +89,10 @@ fn sense_replay(
     let until = state.start_s + clock.time_s + 1e-6;
     let s = &state.stream;
     let [scans, odometry, truth, known] = &mut state.next;
+    // A scan behind the tick's time (a lidar faster than 10 Hz): the records up to it
+    // are this tick's on one clock, the odometry and poses delivered past it are early.
+    let scan_due = s.scans.get(*scans).map_or(f64::INFINITY, scan_end);
+    inbox.shown_until_s = (scan_due < until).then_some(scan_due);
     // A scan is complete when its last beam is: deliver it then, one a tick, so that
     // a lidar faster than 10 Hz has every turn processed (the stream runs behind and
     // the last turns come after the odometry has ended).

@@ -4,7 +4,8 @@
 //! From a course LCM log (`from_lcm`): LIDAR becomes scans in the stack's convention
 //! (robot-frame counter-clockwise angles, `angle = -theta`, so both the RPLidar's
 //! increasing and the Sweep's decreasing `thetas` come out right), ODOMETRY the
-//! odometry, TRUE_POSE the reference, and the `poses` channel (TRUE_POSE by default) the
+//! odometry; a 2024 log (MBOT_ODOMETRY, thetas counter-clockwise, `angle = theta`) is
+//! read the same way, its own IMU, encoder and motor types skipped, TRUE_POSE the reference, and the `poses` channel (TRUE_POSE by default) the
 //! known poses of mapping mode. Scans with 100 beams or fewer are skipped, as the course
 //! code skips them (beams at or under 0.15 m are dropped later, by the scan
 //! preparation). Messages are matched by their `utime`, never by the logger's time.
@@ -24,6 +25,7 @@ use crate::geometry::StampedPose;
 use crate::lcm::channels::CourseMessage;
 use crate::lcm::log::ReadMode;
 use crate::lcm::log_io::{LogError, LogFile};
+use crate::lcm::profile::LcmProfile;
 use crate::sensor::plausibility::{GateCounts, PlausibilityConfig, PlausibilityGate};
 use crate::sensor::{Odometry, Scan};
 
@@ -71,6 +73,8 @@ pub struct SensorStream {
     pub damage: Vec<String>,
     /// What the odometry plausibility gate accepted and rejected (LCM logs).
     pub odometry_gate: GateCounts,
+    /// The MBot software generation of an LCM log (`None`: another kind of file).
+    pub generation: Option<LcmProfile>,
 }
 
 /// A stream that could not be read.
@@ -92,7 +96,9 @@ pub enum StreamError {
         message: String,
     },
     /// Nothing to replay.
-    #[error("{0}: no LIDAR scans with more than 100 beams and ODOMETRY to replay")]
+    #[error(
+        "{0}: no LIDAR scans with more than 100 beams and ODOMETRY (or MBOT_ODOMETRY) to replay"
+    )]
     Empty(String),
 }
 
@@ -118,8 +124,13 @@ impl SensorStream {
             ..Default::default()
         };
         let mut gate = PlausibilityGate::new(PlausibilityConfig::default());
+        let generation = LcmProfile::of_log(outcome.events.iter().map(|e| e.channel.as_str()));
+        s.generation = Some(generation);
         for ev in &outcome.events {
-            let msg = match CourseMessage::decode(&ev.channel, ev.data) {
+            let decoded = generation
+                .course_channel(&ev.channel)
+                .and_then(|c| CourseMessage::decode(c, ev.data));
+            let msg = match decoded {
                 None => {
                     *s.skipped_channels.entry(ev.channel.clone()).or_default() += 1;
                     continue;
@@ -142,7 +153,12 @@ impl SensorStream {
                 s.known.push(p.to_stamped());
             }
             match msg {
-                CourseMessage::Lidar(l) if l.rays.len() > 100 => s.scans.push(l.to_scan()),
+                CourseMessage::Lidar(l) if l.rays.len() > 100 => {
+                    s.scans.push(match generation.thetas_counter_clockwise() {
+                        true => l.to_scan_counter_clockwise(),
+                        false => l.to_scan(),
+                    })
+                }
                 CourseMessage::Lidar(_) => s.short_scans += 1,
                 CourseMessage::Odometry(p) => {
                     if gate.check(&p.to_odometry_raw(), None).is_ok() {

@@ -168,6 +168,7 @@ pub fn replay_with(
         damage: stream.damage.clone(),
         odometry_gate: stream.odometry_gate.clone(),
         gaps_skipped: (0, 0.0),
+        log_time_s: 0.0,
     };
     clear_outputs(&opts.out_dir)?;
     let max_ticks = replay_tick_limit(&stream);
@@ -183,6 +184,7 @@ pub fn replay_with(
         source_finished: true,
         flag: stop,
         pace: pace.as_deref(),
+        paced_time: Some(|app, due_s| app.world().resource::<ReplayState>().paced_s(due_s)),
         ..Default::default()
     };
     let mut slam_log = SlamLog::create(&opts.out_dir.join("slam.log"))?;
@@ -199,6 +201,8 @@ pub fn replay_with(
     slam_log.finish(&app)?;
     let state = app.world().resource::<ReplayState>();
     facts_log.gaps_skipped = (state.gaps_skipped, state.skipped_s);
+    let span_s = state.stream.end_time() - state.stream.start_time();
+    facts_log.log_time_s = (span_s - state.skipped_s).max(0.0);
     let truth = &app.world().resource::<RunRecord>().truth;
     let retimed = (retime_reference && !truth.is_empty()).then(|| {
         let mut t = truth.clone();

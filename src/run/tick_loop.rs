@@ -46,6 +46,9 @@ pub struct StopWhen<'a> {
     /// The pace of a stepped clock (none: as fast as possible). Ignored on the wall
     /// clock, which is real time already.
     pub pace: Option<&'a Pace>,
+    /// When the tick due at a stepped time is shown on the pace's clock (none: at that
+    /// time; a replay's: at the time of the scan it delivers).
+    pub paced_time: Option<fn(&App, f64) -> f64>,
 }
 
 /// How the loop went.
@@ -139,7 +142,10 @@ pub fn run_loop(
             break Ended::Limit;
         }
         if let Some(p) = &mut pacer {
-            let due_s = (app.world().resource::<TickClock>().tick + 1) as f64 * TICK_PERIOD_S;
+            let mut due_s = (app.world().resource::<TickClock>().tick + 1) as f64 * TICK_PERIOD_S;
+            if let Some(paced) = stop.paced_time {
+                due_s = paced(app, due_s);
+            }
             if !p.wait_for(due_s, raised) {
                 break Ended::Stopped;
             }
