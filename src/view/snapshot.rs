@@ -9,6 +9,8 @@
 use bevy_app::App;
 
 use super::status::Status;
+use crate::control::Waypoint;
+use crate::control::plugin::Mission;
 use crate::core::{PoseEstimate, PreparedScan};
 use crate::exploration::plugin::Exploration;
 use crate::localization::plugin::ParticleSet;
@@ -49,7 +51,7 @@ pub struct Frame {
     pub particles: Option<Vec<(f64, f64, f64)>>,
     /// New points (t, x, y) of each trace of [`TRACES`].
     pub traces: [Vec<(f64, f64, f64)>; 3],
-    /// The planned path, when it changed.
+    /// The path being driven ([`shown_path`]), when it changed.
     pub path: Option<Vec<(f64, f64)>>,
     /// Frontier cells (row-major indices), when they changed.
     pub frontiers: Option<Vec<u32>>,
@@ -141,8 +143,9 @@ impl Baseline {
                 .collect();
         }
         let plan = w.resource::<PathPlan>();
-        if plan.path != self.path {
-            f.path = Some(plan.path.clone());
+        let path = shown_path(&plan.path, &w.resource::<Mission>().waypoints);
+        if path != self.path {
+            f.path = Some(path);
         }
         let frontiers: Vec<u32> = w
             .resource::<Exploration>()
@@ -203,5 +206,28 @@ impl Baseline {
         if f.distances.is_some() {
             self.distances_tick = f.status.as_ref().map(|s| s.tick);
         }
+    }
+}
+
+/// The path the page draws: the planner's, or, for a task driven without the planner
+/// (the Looper's square, waypoints), the mission's waypoints.
+fn shown_path(planned: &[(f64, f64)], waypoints: &[Waypoint]) -> Vec<(f64, f64)> {
+    if planned.is_empty() {
+        waypoints.iter().map(|w| (w.x, w.y)).collect()
+    } else {
+        planned.to_vec()
+    }
+}
+
+#[cfg(test)]
+mod path_tests {
+    use super::*;
+
+    #[test]
+    fn the_page_draws_the_plan_or_else_the_missions_waypoints() {
+        let square = [(1.0, 0.0), (1.0, 1.0)].map(|(x, y)| Waypoint { x, y, theta: None });
+        assert_eq!(shown_path(&[], &square), [(1.0, 0.0), (1.0, 1.0)]);
+        assert_eq!(shown_path(&[(0.5, 0.5)], &square), [(0.5, 0.5)]);
+        assert!(shown_path(&[], &[]).is_empty());
     }
 }
