@@ -12,6 +12,7 @@ pub mod eval;
 pub mod exploration;
 #[cfg(test)]
 pub(crate) mod fixtures;
+pub mod foxglove;
 pub mod geometry;
 pub mod hardware;
 pub mod lcm;

@@ -526,35 +526,10 @@ fn polled_run(name: &str, polled: bool) -> (f64, usize) {
 #[test]
 #[ignore]
 fn tick_time_with_the_web_apps_polling_against_none() {
-    let rounds = 6;
-    let mut ratios = Vec::new();
-    let (mut best_none, mut best_polled) = (f64::INFINITY, f64::INFINITY);
-    for round in 0..rounds {
-        let ((none, _), (polled, maps)) = if round % 2 == 0 {
-            let n = polled_run("bridge_bench_none", false);
-            (n, polled_run("bridge_bench_polled", true))
-        } else {
-            let p = polled_run("bridge_bench_polled", true);
-            (polled_run("bridge_bench_none", false), p)
-        };
-        println!(
-            "round {round}: tick {:.3} ms alone, {:.3} ms polled ({maps} maps read)",
-            none * 1e3,
-            polled * 1e3
-        );
-        best_none = best_none.min(none);
-        best_polled = best_polled.min(polled);
-        ratios.push(polled / none);
-    }
-    ratios.sort_by(f64::total_cmp);
-    let median = (ratios[(rounds - 1) / 2] + ratios[rounds / 2]) / 2.0;
-    println!(
-        "tick time (schedule + bridge): best of {rounds} {:.3} ms alone, {:.3} ms polled ({:+.1} %); median ratio {:+.1} % (rounds {:+.1} % to {:+.1} %)",
-        best_none * 1e3,
-        best_polled * 1e3,
-        (best_polled / best_none - 1.0) * 100.0,
-        (median - 1.0) * 100.0,
-        (ratios[0] - 1.0) * 100.0,
-        (ratios[rounds - 1] - 1.0) * 100.0
+    common::side_by_side(
+        6,
+        "with the Web App's polling",
+        || polled_run("bridge_bench_none", false),
+        || polled_run("bridge_bench_polled", true),
     );
 }

@@ -13,17 +13,6 @@ source "$(dirname "${BASH_SOURCE[0]}")/lcm_env.sh"
 gen2024="$work/gen2024"
 mkdir -p "$gen2024" "$out"
 "$work/venv/bin/lcm-gen" -p --ppath "$gen2024" "$here"/mbot2024/*.lcm
-# The cockpit's playground: the Looper arena, no task, faster limits.
-cat > "$out/playground.ron" <<RON
-(
-    name: "playground",
-    world: MapFile("$here/../hex_arena.map"),
-    start: (x: 0.0, y: 0.0, theta: 0.0),
-    stack: (filter: (particles: 300), controller: (max_linear_mps: 0.3, max_angular_radps: 1.5)),
-    task: Waypoints([]),
-    duration_s: 3000.0,
-    seed: 3,
-)
-RON
-PYTHONPATH="$here" "$py" "$here/check_both_ways.py" "$botlab" "$out/playground.ron" \
+# On scenarios/playground.ron (the Looper arena, no task) and the Dungeon.
+PYTHONPATH="$here" "$py" "$here/check_both_ways.py" "$botlab" "$here/../../scenarios/playground.ron" \
     "$here/../../scenarios/dungeon_explorer.ron" "$out" "$gen2024" "$gen" "$port"

@@ -6,7 +6,7 @@
 //! Nothing here holds up a tick: the queue is `try_send` only (a client that fills it
 //! is disconnected), and the channels' lock is held only to copy an `Arc` out.
 
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Duration;
@@ -46,29 +46,15 @@ pub struct BridgeShared {
 
 /// Starts serving `shared` on `addr`; returns the address bound.
 pub fn serve(addr: SocketAddr, shared: Arc<BridgeShared>) -> std::io::Result<SocketAddr> {
-    let listener = TcpListener::bind(addr)?;
-    let bound = listener.local_addr()?;
-    std::thread::Builder::new()
-        .name("bridge-accept".into())
-        .spawn(move || {
-            for stream in listener.incoming().flatten() {
-                if shared.connections.load(Ordering::Relaxed) >= MAX_CONNECTIONS {
-                    continue; // dropped: closes the socket
-                }
-                let s = shared.clone();
-                s.connections.fetch_add(1, Ordering::Relaxed);
-                let spawned = std::thread::Builder::new()
-                    .name("bridge-conn".into())
-                    .spawn(move || {
-                        connection(stream, &s);
-                        s.connections.fetch_sub(1, Ordering::Relaxed);
-                    });
-                if spawned.is_err() {
-                    shared.connections.fetch_sub(1, Ordering::Relaxed);
-                }
-            }
-        })?;
-    Ok(bound)
+    let names = ("bridge-accept", "bridge-conn");
+    crate::view::accept_each(
+        addr,
+        names,
+        MAX_CONNECTIONS,
+        shared,
+        |s| &s.connections,
+        connection,
+    )
 }
 
 /// What to do after a message.

@@ -321,6 +321,18 @@ pub struct LiveArgs {
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
           value_parser = crate::bridge::parse_bridge_addr)]
     pub bridge: Option<std::net::SocketAddr>,
+    /// Serve the run to Foxglove or Lichtblick (the Foxglove WebSocket protocol; open a
+    /// connection to ws://ADDR) on ADDR (default 127.0.0.1:8765): the map, scan, poses,
+    /// frames, particles, plan and status in Foxglove's schemas; a published pose is a
+    /// goal and a twist drives (from this host only; refused on a replay). Paces at real
+    /// time unless `--speed` says otherwise. Put it last or write `--foxglove=ADDR`.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1",
+          value_parser = crate::foxglove::parse_foxglove_addr)]
+    pub foxglove: Option<std::net::SocketAddr>,
+    /// Do not write `run.mcap` (the run in Foxglove's schemas, for Foxglove or
+    /// Lichtblick; about 3.6 MB per minute of run).
+    #[arg(long)]
+    pub no_mcap: bool,
 }
 
 /// The task of `botlab robot`.

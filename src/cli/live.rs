@@ -8,22 +8,32 @@ use anyhow::Result;
 
 use super::args::LiveArgs;
 use crate::bridge::lcm_live::LcmLive;
+use crate::foxglove::run_mcap::RunMcap;
 use crate::run::hooks::{Hooks, Pace, Speed};
 use crate::view::status::SourceKind;
 
 /// The hooks of `run`, `replay` and `robot` (`source` says which) for `live`: paced when
 /// `--speed` is given (as fast as possible otherwise; real time with `--view`), watched
 /// in a browser with `--view` (whose *Save* writes under `out`), published live with
-/// `--lcm`.
+/// `--lcm`; writing `run.mcap` in `out` unless `--no-mcap`.
 pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hooks> {
     let speed = live
         .speed
-        .or(live.view.or(live.bridge).map(|_| Speed::Times(1.0)))
+        .or(live
+            .view
+            .or(live.bridge)
+            .or(live.foxglove)
+            .map(|_| Speed::Times(1.0)))
         .filter(|s| *s != Speed::Max);
     if source == SourceKind::Robot && live.speed.is_some() {
         anyhow::bail!("--speed: the robot runs on the wall clock, in real time");
     }
     let mut hooks = Hooks::at_speed(speed);
+    if !live.no_mcap {
+        hooks
+            .observers
+            .push(Box::new(RunMcap::create(out, source)?));
+    }
     if let Some(addr) = live.view {
         // The view changes the pace (pause, speed) even of a run started at `max`; the
         // robot has none (it is real time) and ends when its task does.
@@ -44,6 +54,12 @@ pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hoo
         let map_path = std::path::absolute(out.join("map.map")).unwrap_or(out.join("map.map"));
         let (observer, bound) = crate::bridge::start(addr, source, map_path.display().to_string())?;
         eprintln!("bridge: ws://{bound} (mbot_bridge protocol)");
+        hooks.observers.push(Box::new(observer));
+        hooks.keep_running |= source == SourceKind::Sim;
+    }
+    if let Some(addr) = live.foxglove {
+        let (observer, bound) = crate::foxglove::observer::start(addr, source)?;
+        eprintln!("foxglove: ws://{bound} (Foxglove WebSocket protocol)");
         hooks.observers.push(Box::new(observer));
         hooks.keep_running |= source == SourceKind::Sim;
     }

@@ -68,6 +68,44 @@ pub fn parse_serve_addr(s: &str, port: u16, what: &str) -> Result<SocketAddr, St
     }
 }
 
+/// Listens on `addr` and serves each connection on a thread of its own (`conn_name`),
+/// from a thread named `accept_name`, while fewer than `max` are open (`open` counts
+/// them; a connection past the limit is closed at once): the WebSocket servers' shape.
+/// Returns the address bound.
+pub fn accept_each<S: Send + Sync + 'static>(
+    addr: SocketAddr,
+    (accept_name, conn_name): (&str, &'static str),
+    max: usize,
+    shared: std::sync::Arc<S>,
+    open: fn(&S) -> &std::sync::atomic::AtomicUsize,
+    serve: fn(std::net::TcpStream, &S),
+) -> std::io::Result<SocketAddr> {
+    use std::sync::atomic::Ordering;
+    let listener = std::net::TcpListener::bind(addr)?;
+    let bound = listener.local_addr()?;
+    std::thread::Builder::new()
+        .name(accept_name.into())
+        .spawn(move || {
+            for stream in listener.incoming().flatten() {
+                if open(&shared).load(Ordering::Relaxed) >= max {
+                    continue; // dropped: closes the socket
+                }
+                let s = shared.clone();
+                open(&s).fetch_add(1, Ordering::Relaxed);
+                let spawned = std::thread::Builder::new()
+                    .name(conn_name.into())
+                    .spawn(move || {
+                        serve(stream, &s);
+                        open(&s).fetch_sub(1, Ordering::Relaxed);
+                    });
+                if spawned.is_err() {
+                    open(&shared).fetch_sub(1, Ordering::Relaxed);
+                }
+            }
+        })?;
+    Ok(bound)
+}
+
 /// The token controls need on `addr`: none on a loopback address, a fresh random one
 /// otherwise (from the standard library's per-process random hash keys; it is a
 /// password, not part of any result, so no seed is wanted).

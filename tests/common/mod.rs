@@ -54,28 +54,11 @@ pub fn slam_maps_for(ticks: u64) -> usize {
     (ticks as usize).div_ceil(10) + 1
 }
 
-/// A scenario for driving by hand: the Looper arena, no task (the robot waits for
-/// goals), faster limits than the report's so the test's goal is reached soon.
-pub fn playground(dir: &Path) -> PathBuf {
-    let map = root().join("assets/hex_arena.map");
-    let p = dir.join("playground.ron");
-    std::fs::write(
-        &p,
-        format!(
-            r#"(
-    name: "playground",
-    world: MapFile("{}"),
-    start: (x: 0.0, y: 0.0, theta: 0.0),
-    stack: (filter: (particles: 300), controller: (max_linear_mps: 0.3, max_angular_radps: 1.5)),
-    task: Waypoints([]),
-    duration_s: 3000.0,
-    seed: 3,
-)"#,
-            map.display()
-        ),
-    )
-    .unwrap();
-    p
+/// `scenarios/playground.ron`: the Looper arena, no task (the robot waits for goals),
+/// faster limits than the report's so the test's goal is reached soon. (`_dir`: kept
+/// for the callers' scratch folders.)
+pub fn playground(_dir: &Path) -> PathBuf {
+    root().join("scenarios/playground.ron")
 }
 
 /// A `botlab` child, killed when dropped.
@@ -193,4 +176,46 @@ impl botlab::run::hooks::TickObserver for Unwatched {
     ) -> std::ops::ControlFlow<()> {
         std::ops::ControlFlow::Continue(())
     }
+}
+
+/// Runs `alone` and `watched` (each gives a mean tick time, s, and a count of what its
+/// client read) `rounds` times side by side, alternating which goes first, and prints
+/// each round and the best and median ratios: the machines are noisy, so only a ratio
+/// measured in one run means anything.
+pub fn side_by_side(
+    rounds: usize,
+    what: &str,
+    mut alone: impl FnMut() -> (f64, usize),
+    mut watched: impl FnMut() -> (f64, usize),
+) {
+    let mut ratios = Vec::new();
+    let (mut best_alone, mut best_watched) = (f64::INFINITY, f64::INFINITY);
+    for round in 0..rounds {
+        let ((a, _), (w, read)) = if round % 2 == 0 {
+            let a = alone();
+            (a, watched())
+        } else {
+            let w = watched();
+            (alone(), w)
+        };
+        println!(
+            "round {round}: tick {:.3} ms alone, {:.3} ms {what} ({read} read)",
+            a * 1e3,
+            w * 1e3
+        );
+        best_alone = best_alone.min(a);
+        best_watched = best_watched.min(w);
+        ratios.push(w / a);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = (ratios[(rounds - 1) / 2] + ratios[rounds / 2]) / 2.0;
+    println!(
+        "tick time: best of {rounds} {:.3} ms alone, {:.3} ms {what} ({:+.1} %); median ratio {:+.1} % (rounds {:+.1} % to {:+.1} %)",
+        best_alone * 1e3,
+        best_watched * 1e3,
+        (best_watched / best_alone - 1.0) * 100.0,
+        (median - 1.0) * 100.0,
+        (ratios[0] - 1.0) * 100.0,
+        (ratios[rounds - 1] - 1.0) * 100.0
+    );
 }
