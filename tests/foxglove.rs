@@ -206,6 +206,10 @@ fn a_replay_refuses_goals_and_twists_from_foxglove() {
 fn replay_with(tag: &str, extra: &[&str]) -> (Vec<u8>, bool) {
     let log = common::shared_data("botlab/logs/drive_square_10mx10m_5cm.log");
     let out = common::scratch(&format!("foxglove_identical_{tag}"));
+    if extra.contains(&"--no-mcap") {
+        // An earlier run's file in the folder: --no-mcap must not leave it.
+        std::fs::write(out.join("run.mcap"), b"stale").unwrap();
+    }
     let status = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["replay", log.to_str().unwrap(), "--quiet", "--out"])
         .arg(&out)

@@ -29,7 +29,10 @@ pub fn live_hooks(live: &LiveArgs, source: SourceKind, out: &Path) -> Result<Hoo
         anyhow::bail!("--speed: the robot runs on the wall clock, in real time");
     }
     let mut hooks = Hooks::at_speed(speed);
-    if !live.no_mcap {
+    if live.no_mcap {
+        // An earlier run's file would pass for this run's.
+        let _ = std::fs::remove_file(out.join(crate::foxglove::run_mcap::RUN_MCAP));
+    } else {
         hooks
             .observers
             .push(Box::new(RunMcap::create(out, source)?));
