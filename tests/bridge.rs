@@ -317,34 +317,12 @@ fn malformed(rng: &mut Xoshiro256PlusPlus) -> String {
     }
 }
 
-/// The smoke scenario's Looper lapping for `seconds` (it never finishes first).
-fn laps_scenario(dir: &std::path::Path, seconds: f64) -> std::path::PathBuf {
-    let p = dir.join("laps.ron");
-    std::fs::write(
-        &p,
-        format!(
-            r#"(
-    name: "laps",
-    world: MapFile("{}"),
-    start: (x: 0.0, y: 0.0, theta: 0.0),
-    stack: (filter: (particles: 600)),
-    task: Looper(laps: 100, side_m: 0.5),
-    duration_s: {seconds:?},
-    seed: 7,
-)"#,
-            common::root().join("assets/hex_arena.map").display()
-        ),
-    )
-    .unwrap();
-    p
-}
-
 #[test]
 fn ten_thousand_malformed_messages_change_nothing() {
     let dir = common::scratch("bridge_fuzz");
     // The Looper for 30 s (it is still lapping when time runs out, so the run with
     // the bridge, which would stay up after its task, ends at the same tick).
-    let smoke = laps_scenario(&dir, 30.0);
+    let smoke = common::laps_scenario(&dir, 30.0);
     let plain = dir.join("plain");
     let st = Command::new(env!("CARGO_BIN_EXE_botlab"))
         .args(["run", smoke.to_str().unwrap(), "--quiet", "--out"])
@@ -463,7 +441,7 @@ fn polled_run(name: &str, polled: bool) -> (f64, usize) {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Arc, Mutex};
     let dir = common::scratch(name);
-    let scenario = Scenario::load(&laps_scenario(&dir, 100.0)).unwrap();
+    let scenario = Scenario::load(&common::laps_scenario(&dir, 100.0)).unwrap();
     let timer = Arc::new(Mutex::new(common::TickTimes::default()));
     let mut hooks = Hooks {
         pace: Some(Arc::new(Pace::new(Speed::Times(10.0)))),

@@ -244,18 +244,7 @@ fn timed_run(name: &str, watched: bool) -> (f64, usize) {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Arc, Mutex};
     let dir = common::scratch(name);
-    let scenario_path = dir.join("laps.ron");
-    std::fs::write(
-        &scenario_path,
-        format!(
-            r#"(name: "laps", world: MapFile("{}"), start: (x: 0.0, y: 0.0, theta: 0.0),
-               stack: (filter: (particles: 600)), task: Looper(laps: 100, side_m: 0.5),
-               duration_s: 100.0, seed: 7)"#,
-            common::root().join("assets/hex_arena.map").display()
-        ),
-    )
-    .unwrap();
-    let scenario = Scenario::load(&scenario_path).unwrap();
+    let scenario = Scenario::load(&common::laps_scenario(&dir, 100.0)).unwrap();
     let timer = Arc::new(Mutex::new(common::TickTimes::default()));
     let mut hooks = Hooks {
         pace: Some(Arc::new(Pace::new(Speed::Times(10.0)))),

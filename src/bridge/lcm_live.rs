@@ -22,6 +22,7 @@ use super::publish::Act;
 use super::steer::Steering;
 use crate::core::{PoseEstimate, SensorInbox};
 use crate::exploration::plugin::Exploration;
+use crate::geometry::StampedPose;
 use crate::lcm::codec::{LcmMessage, seconds_to_utime};
 use crate::lcm::mbot2024::{ExplorationStatusMsg, MessageReceivedMsg};
 use crate::lcm::profile::LcmProfile;
@@ -120,9 +121,7 @@ impl LcmLive {
         let p = app.world().resource::<PoseEstimate>().pose_now;
         let m = PoseMsg {
             utime: now,
-            x: p.x as f32,
-            y: p.y as f32,
-            theta: p.theta as f32,
+            ..PoseMsg::from_stamped(&StampedPose { t: 0.0, pose: p })
         };
         if let Some(o) = app.world().resource::<SensorInbox>().odometry.last() {
             self.steering.odometry = Some(o.pose);

@@ -63,7 +63,17 @@ pub fn start(addr: SocketAddr, source: SourceKind) -> Result<(FoxgloveObserver, 
     std::thread::Builder::new()
         .name("foxglove-encode".into())
         .spawn(move || {
-            for c in captures {
+            for mut c in captures {
+                if to.connections.load(Ordering::Relaxed) == 0 {
+                    // Nobody watching: only what a client joining later needs at once.
+                    c = TickCapture {
+                        log_ns: c.log_ns,
+                        estimate_s: c.estimate_s,
+                        map: c.map,
+                        plan: c.plan,
+                        ..Default::default()
+                    };
+                }
                 for (id, log_ns, json) in encode(&c) {
                     to.put(id, log_ns, json);
                 }
@@ -88,8 +98,8 @@ impl TickObserver for FoxgloveObserver {
             self.steering.apply(app, act);
         }
         self.steering.expire(app);
-        // Built even with nobody connected, so that a client joining late gets the
-        // latest map and plan at once.
+        // Captured even with nobody connected, so that a client joining late gets the
+        // latest map and plan at once (the encoder makes only those then).
         let capture = self.messages.capture(app, self.source, info, LIVE);
         if self.encoder.try_send(capture).is_err() {
             self.dropped += 1;

@@ -45,12 +45,15 @@ impl ReplayState {
     /// will deliver, when that scan is behind the tick (a lidar faster than 10 Hz), else
     /// at `due_s`. Pacing by it lets a replay at `--speed 1` keep up with its log.
     pub fn paced_s(&self, due_s: f64) -> f64 {
-        let scan_due = self
-            .stream
+        due_s.min(self.next_scan_end() - self.start_s)
+    }
+
+    /// When the next scan not yet delivered is complete (infinite: none is left).
+    fn next_scan_end(&self) -> f64 {
+        self.stream
             .scans
             .get(self.next[0])
-            .map_or(f64::INFINITY, scan_end);
-        due_s.min(scan_due - self.start_s)
+            .map_or(f64::INFINITY, scan_end)
     }
 
     /// True once everything was delivered.
@@ -87,20 +90,18 @@ fn sense_replay(
     // A microsecond of slack: stepped times summed in floating point may land a hair
     // past the tick they belong to.
     let until = state.start_s + clock.time_s + 1e-6;
+    let scan_due = state.next_scan_end();
     let s = &state.stream;
     let [scans, odometry, truth, known] = &mut state.next;
     // A scan behind the tick's time (a lidar faster than 10 Hz): the records up to it
     // are this tick's on one clock, the odometry and poses delivered past it are early.
-    let scan_due = s.scans.get(*scans).map_or(f64::INFINITY, scan_end);
     inbox.shown_until_s = (scan_due < until).then_some(scan_due);
     // A scan is complete when its last beam is: deliver it then, one a tick, so that
     // a lidar faster than 10 Hz has every turn processed (the stream runs behind and
     // the last turns come after the odometry has ended).
     inbox.scans.clear();
-    if let Some(scan) = s.scans.get(*scans)
-        && scan_end(scan) <= until
-    {
-        inbox.scans.push(scan.clone());
+    if scan_due <= until {
+        inbox.scans.push(s.scans[*scans].clone());
         *scans += 1;
     }
     deliver(
@@ -114,16 +115,13 @@ fn sense_replay(
     deliver(&s.known, |p| p.t, until, known, &mut inbox.known_poses);
     inbox.finished = state.finished();
     if !inbox.finished && inbox.scans.is_empty() && inbox.odometry.is_empty() {
-        let s = &state.stream;
-        let next = s
-            .scans
-            .get(state.next[0])
-            .map_or(f64::INFINITY, scan_end)
-            .min(
-                s.odometry
-                    .get(state.next[1])
-                    .map_or(f64::INFINITY, |o| o.time_s),
-            );
+        let next = state.next_scan_end().min(
+            state
+                .stream
+                .odometry
+                .get(state.next[1])
+                .map_or(f64::INFINITY, |o| o.time_s),
+        );
         if next.is_finite() && next > until + MAX_IDLE_S {
             // The next tick's time reaches `next`.
             state.start_s += next - until;

@@ -219,3 +219,25 @@ pub fn side_by_side(
         (ratios[rounds - 1] - 1.0) * 100.0
     );
 }
+
+/// The smoke scenario's Looper lapping for `seconds` (it never finishes first).
+pub fn laps_scenario(dir: &std::path::Path, seconds: f64) -> std::path::PathBuf {
+    let p = dir.join("laps.ron");
+    std::fs::write(
+        &p,
+        format!(
+            r#"(
+    name: "laps",
+    world: MapFile("{}"),
+    start: (x: 0.0, y: 0.0, theta: 0.0),
+    stack: (filter: (particles: 600)),
+    task: Looper(laps: 100, side_m: 0.5),
+    duration_s: {seconds:?},
+    seed: 7,
+)"#,
+            root().join("assets/hex_arena.map").display()
+        ),
+    )
+    .unwrap();
+    p
+}
